@@ -1,4 +1,4 @@
-"""Shared fixtures: paths to the real test meshes in ../shared/scenes."""
+"""Shared fixtures: paths to the real test meshes in ``scenes/meshes`` (see its SOURCES.md)."""
 
 from __future__ import annotations
 
@@ -7,14 +7,14 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED_SCENES = REPO.parent / "shared" / "scenes"
+TEST_MESHES = REPO / "scenes" / "meshes"
 
 
 @pytest.fixture(scope="session")
-def shared_scenes() -> Path:
-    if not SHARED_SCENES.is_dir():
-        pytest.fail(f"test meshes not found: {SHARED_SCENES} (shared/ must sit beside the clone)")
-    return SHARED_SCENES
+def mesh_dir() -> Path:
+    if not TEST_MESHES.is_dir():
+        pytest.fail(f"test meshes not found: {TEST_MESHES} (they are part of the repository)")
+    return TEST_MESHES
 
 
 @pytest.fixture(scope="session")

@@ -1,7 +1,7 @@
 """`bvhtune evaluate` and `bvhtune metrics` end to end on real baselines of two real scenes.
 
 The baselines are real: Embree builds and the path tracer renders the two Cornell boxes of
-../shared/scenes (tiny images, a few cameras and iterations), and predictions that no
+scenes/meshes (tiny images, a few cameras and iterations), and predictions that no
 search measured are rendered through the measurement cache.
 """
 
@@ -25,11 +25,11 @@ OBJECTIVES = ("render_cost", "render_time")
 
 
 @pytest.fixture(scope="module")
-def baselines(tmp_path_factory, shared_scenes):
+def baselines(tmp_path_factory, mesh_dir):
     root = tmp_path_factory.mktemp("evaluate")
     settings = MeasurementSettings(width=16, height=16, max_bounces=1, threads=1)
     for name in SCENES:
-        scene_file = shared_scenes / f"{name}.obj"
+        scene_file = mesh_dir / f"{name}.obj"
         cameras = root / f"cameras_{name}.csv"
         write_cameras(camera_path(load_scene(scene_file), n=N_CAMERAS), cameras)
         run_baseline(scene_file, cameras, root / "baseline", objectives=OBJECTIVES,
@@ -37,19 +37,19 @@ def baselines(tmp_path_factory, shared_scenes):
     return root
 
 
-def _evaluate(root, out, capsys, shared_scenes):
+def _evaluate(root, out, capsys, mesh_dir):
     code = main(["evaluate", "--traces", str(root / "baseline"), "--splits", str(SPLITS),
                  "--train-fraction", "0.8", "--seed", "3", "--out", str(out),
-                 "--scene-path", str(shared_scenes / "{scene}.obj"),
+                 "--scene-path", str(mesh_dir / "{scene}.obj"),
                  "--cameras-path", str(root / "cameras_{scene}.csv"),
                  "--rbf-features", "20", "--epochs", "5", "--json"])
     assert code == 0
     return json.loads(capsys.readouterr().out)
 
 
-def test_evaluate_then_metrics(baselines, shared_scenes, capsys):
+def test_evaluate_then_metrics(baselines, mesh_dir, capsys):
     root = baselines
-    info = _evaluate(root, root / "evaluation", capsys, shared_scenes)
+    info = _evaluate(root, root / "evaluation", capsys, mesh_dir)
     n_predictions = SPLITS * len(OBJECTIVES) * 2 * len(SCENES) * 1  # 1 validation camera
     assert info["predictions"] == n_predictions
     assert info["reused_from_traces"] + info["measured"] <= n_predictions
@@ -94,7 +94,7 @@ def test_evaluate_then_metrics(baselines, shared_scenes, capsys):
     assert (fig4.loc[fig4["objective"] == "render_cost", "speedup"] >= 1.0).all()
 
     # a second evaluation renders nothing: every prediction is in the traces or the cache
-    again = _evaluate(root, root / "evaluation-again", capsys, shared_scenes)
+    again = _evaluate(root, root / "evaluation-again", capsys, mesh_dir)
     assert again["rendered"] == 0
     assert again["from_cache"] == info["measured"]
     first = predictions.sort_values(["objective", "split", "scene", "predictor"])
@@ -104,11 +104,11 @@ def test_evaluate_then_metrics(baselines, shared_scenes, capsys):
     np.testing.assert_array_equal(first.loc[cost, "value"], second.loc[cost.values, "value"])
 
 
-def test_a_prediction_to_render_needs_the_scenes_cameras(baselines, shared_scenes, tmp_path,
+def test_a_prediction_to_render_needs_the_scenes_cameras(baselines, mesh_dir, tmp_path,
                                                          capsys):
     code = main(["evaluate", "--traces", str(baselines / "baseline"), "--splits", str(SPLITS),
                  "--seed", "3", "--out", str(tmp_path / "out"), "--cache", str(tmp_path / "cache"),
-                 "--scene-path", str(shared_scenes / "{scene}.obj"), "--rbf-features", "20",
+                 "--scene-path", str(mesh_dir / "{scene}.obj"), "--rbf-features", "20",
                  "--epochs", "5"])
     assert code == 2
     assert "must be measured, but no camera table was given for it" in capsys.readouterr().err

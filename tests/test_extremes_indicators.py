@@ -106,8 +106,8 @@ def _scaled(scene: Scene, scale: float) -> Scene:
 
 
 @pytest.mark.parametrize("scale", [1e-4, 1e5])
-def test_scenes_at_extreme_scales_have_finite_indicators(shared_scenes, scale):
-    scene = load_scene(shared_scenes / "CornellBox-Sphere.obj")
+def test_scenes_at_extreme_scales_have_finite_indicators(mesh_dir, scale):
+    scene = load_scene(mesh_dir / "CornellBox-Sphere.obj")
     camera = scene.camera_points[0]
     unit = compute_indicators(scene, camera)
     big = _scaled(scene, scale)

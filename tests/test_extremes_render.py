@@ -38,13 +38,13 @@ def _scaled(scene: Scene, scale: float) -> Scene:
 
 
 @pytest.fixture(scope="module")
-def box(shared_scenes):
-    return load_scene(shared_scenes / "CornellBox-Original.obj")
+def box(mesh_dir):
+    return load_scene(mesh_dir / "CornellBox-Original.obj")
 
 
 @pytest.fixture(scope="module")
-def spheres(shared_scenes):
-    scene = load_scene(shared_scenes / "CornellBox-Sphere.obj")
+def spheres(mesh_dir):
+    scene = load_scene(mesh_dir / "CornellBox-Sphere.obj")
     return scene, RenderSession(scene, SIZE, SIZE)
 
 

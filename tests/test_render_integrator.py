@@ -261,10 +261,10 @@ def test_furnace_white_glossy_specular_dielectric_gain_no_energy(kind, extra):
 
 
 @pytest.fixture(scope="module")
-def cornell(shared_scenes):
+def cornell(mesh_dir):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return load_scene(shared_scenes / "CornellBox-Original.obj")
+        return load_scene(mesh_dir / "CornellBox-Original.obj")
 
 
 def test_cornell_box_three_estimators_agree(cornell):

@@ -1,4 +1,4 @@
-"""Scene files and real meshes: the shared OBJ files, other formats, and every error."""
+"""Scene files and real meshes: the OBJ files in scenes/meshes, other formats, and every error."""
 
 from __future__ import annotations
 
@@ -21,10 +21,10 @@ def write(path: Path, text: str) -> Path:
     return path
 
 
-# ------------------------------------------------------------------ the shared real files
-def test_bunny_loads_with_a_warning_about_its_missing_mtl(shared_scenes):
+# ------------------------------------------------------------------ the real files in scenes/meshes
+def test_bunny_loads_with_a_warning_about_its_missing_mtl(mesh_dir):
     with pytest.warns(SceneWarning, match=r"bunny\.mtl not found"):
-        scene = load_scene(shared_scenes / "bunny.obj")
+        scene = load_scene(mesh_dir / "bunny.obj")
     assert scene.num_triangles == 28576
     assert [m.name for m in scene.materials] == ["default"]
     assert scene.materials[0].kind == "diffuse"
@@ -36,10 +36,10 @@ def shoelace(points_xz):
     return 0.5 * abs(np.dot(x, np.roll(z, 1)) - np.dot(z, np.roll(x, 1)))
 
 
-def test_cornell_box_geometry_materials_and_light(shared_scenes):
+def test_cornell_box_geometry_materials_and_light(mesh_dir):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # nothing dropped, nothing defaulted
-        scene = load_scene(shared_scenes / "CornellBox-Original.obj")
+        scene = load_scene(mesh_dir / "CornellBox-Original.obj")
     assert scene.num_triangles == 36 and scene.num_meshes == 8
     kinds = {m.name: m.kind for m in scene.materials}
     assert kinds["light"] == "emissive" and kinds["leftWall"] == "diffuse"
@@ -58,8 +58,8 @@ def test_cornell_box_geometry_materials_and_light(shared_scenes):
     np.testing.assert_allclose(scene.vertices[scene.triangles[lights]][..., 1], 1.98, atol=1e-6)
 
 
-def test_cornell_box_sphere_has_a_mirror_and_a_glass_sphere(shared_scenes):
-    scene = load_scene(shared_scenes / "CornellBox-Sphere.obj")
+def test_cornell_box_sphere_has_a_mirror_and_a_glass_sphere(mesh_dir):
+    scene = load_scene(mesh_dir / "CornellBox-Sphere.obj")
     by_name = {m.name: m for m in scene.materials}
     assert by_name["leftSphere"].kind == "specular"
     np.testing.assert_allclose(by_name["leftSphere"].albedo, 0.95)
@@ -69,16 +69,16 @@ def test_cornell_box_sphere_has_a_mirror_and_a_glass_sphere(shared_scenes):
     assert scene.material_kinds()["specular"] == 1088 == scene.material_kinds()["dielectric"]
 
 
-def test_cornell_box_scene_file_references_the_shared_folder(shared_scenes):
+def test_cornell_box_scene_file_references_the_mesh_inside_the_repository(mesh_dir):
     scene = load_scene(SCENES / "cornell_box.yaml")
     assert scene.num_triangles == 36 and len(scene.light_triangles) == 2
     assert len(scene.camera_points) == 2
 
 
-def test_yaml_material_replaces_the_file_material_of_that_name(tmp_path, shared_scenes):
+def test_yaml_material_replaces_the_file_material_of_that_name(tmp_path, mesh_dir):
     f = write(tmp_path / "s.yaml", f"""
 meshes:
-  - file: {shared_scenes / 'CornellBox-Original.obj'}
+  - file: {mesh_dir / 'CornellBox-Original.obj'}
 materials:
   leftWall: {{kind: specular, albedo: 0.9}}
 """)

@@ -43,11 +43,11 @@ SMALL_RBF = {"n_features": 12, "n_epochs": 3}
 
 
 @pytest.fixture(scope="module")
-def baseline(tmp_path_factory, shared_scenes):
+def baseline(tmp_path_factory, mesh_dir):
     out = tmp_path_factory.mktemp("tradeoff")
     scene_paths, camera_paths = {}, {}
     for name in SCENES:
-        path = shared_scenes / f"{name}.obj"
+        path = mesh_dir / f"{name}.obj"
         scene = load_scene(path)
         cameras = out / f"{scene.name}_cameras.csv"
         write_cameras(camera_path(scene, N_CAMERAS), cameras)

@@ -1,5 +1,5 @@
 """End to end: ``bvhtune tune`` and ``collect-traces`` with the real renderer on the Cornell
-box (McGuire's OBJ from ../shared/scenes), 16 x 16 pixels, the deterministic render_cost
+box (McGuire's OBJ from scenes/meshes), 16 x 16 pixels, the deterministic render_cost
 objective and a few iterations."""
 
 from __future__ import annotations
@@ -25,12 +25,12 @@ CONTRACT_COLUMNS = (["scene", "camera", "objective", "iteration", *PARAMETER_NAM
 
 
 @pytest.fixture(scope="module")
-def inputs(shared_scenes, tmp_path_factory):
+def inputs(mesh_dir, tmp_path_factory):
     folder = tmp_path_factory.mktemp("inputs")
     scene_file = folder / "box.yaml"
     scene_file.write_text(
         "name: box\n"
-        f"meshes:\n  - file: {shared_scenes / 'CornellBox-Original.obj'}\n"
+        f"meshes:\n  - file: {mesh_dir / 'CornellBox-Original.obj'}\n"
         "cameras:\n"
         "  - {position: [0, 1, 3.4], target: [0, 1, 0], vertical_fov: 40}\n"
         "  - {position: [0.6, 1.3, 2.6], target: [0, 0.9, 0], vertical_fov: 45}\n"

@@ -22,9 +22,9 @@ TIMING_FIELDS = {"build_s", "render_s", "build_repeats", "render_repeats"}
 
 
 @pytest.fixture(scope="module")
-def ray_measure(shared_scenes):
+def ray_measure(mesh_dir):
     """measure(config) -> Measurement: build the BVH, trace 2,000 fixed rays, count the work."""
-    mesh = trimesh.load(shared_scenes / "CornellBox-Sphere.obj", force="mesh")
+    mesh = trimesh.load(mesh_dir / "CornellBox-Sphere.obj", force="mesh")
     vertices = np.asarray(mesh.vertices, np.float32)
     triangles = np.asarray(mesh.faces, np.int32)
     rng = np.random.default_rng(0)

@@ -56,7 +56,7 @@ Decisions the paper leaves open:
   :class:`SceneWarning` giving their count: they cannot be hit, and an emissive one would
   break light sampling (its pdf divides by the area).  Vertices no triangle uses are
   dropped silently.
-* **A missing .mtl** (``../shared/scenes/bunny.obj`` names one that does not exist) gives a
+* **A missing .mtl** (``scenes/meshes/bunny.obj`` names one that does not exist) gives a
   warning, and the file's triangles get the ``default`` material (or the mesh's
   ``material``).
 * **OBJ/MTL -> renderer materials** (first rule that applies): ``Ke`` > 0 -> emissive
