@@ -54,3 +54,27 @@ def detail(text: str):
     if value <= 0:
         raise argparse.ArgumentTypeError(f"must be a positive number or 'paper', got {text!r}")
     return value
+
+
+def positive_number(text: str) -> float:
+    """A finite number > 0 (e.g. an exposure, an RBF width, a learning rate)."""
+    value = _number(text, float, "a positive finite number")
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
+    return value
+
+
+def non_negative_number(text: str) -> float:
+    """A finite number >= 0 (e.g. a decay)."""
+    value = _number(text, float, "a finite number >= 0")
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return value
+
+
+def open_fraction(text: str) -> float:
+    """A number strictly between 0 and 1 (e.g. the training share of the cameras)."""
+    value = _number(text, float, "a number in (0, 1)")
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be a number in (0, 1), got {text!r}")
+    return value

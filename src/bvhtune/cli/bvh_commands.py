@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bvhtune.cli import arguments
+
 
 def _load_mesh(path: str, subdivide: int):
     import trimesh
@@ -62,18 +64,18 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "bench-trace", help="rays/s and build time of the tuned BVH against Embree's own, same run")
     p.add_argument("--mesh", required=True, help="mesh file (anything trimesh reads)")
-    p.add_argument("--subdivide", type=int, default=0,
+    p.add_argument("--subdivide", type=arguments.non_negative_int, default=0,
                    help="midpoint-subdivide the mesh K times (x4 triangles each)")
-    p.add_argument("--rays", type=int, default=100_000)
-    p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--rays", type=arguments.positive_int, default=100_000)
+    p.add_argument("--threads", type=arguments.positive_int, default=1)
+    p.add_argument("--seed", type=arguments.non_negative_int, default=0)
+    p.add_argument("--repeats", type=arguments.positive_int, default=5)
     p.add_argument("--config", help="Table 1 configuration as JSON (default: recommended)")
     p.add_argument("--compact-json", action="store_true", help="print the JSON on one line")
     p.set_defaults(func=_bench_trace)
 
     p = subparsers.add_parser("bvh-info", help="build a BVH and print its structure")
     p.add_argument("--mesh", required=True)
-    p.add_argument("--subdivide", type=int, default=0)
+    p.add_argument("--subdivide", type=arguments.non_negative_int, default=0)
     p.add_argument("--config", help="Table 1 configuration as JSON (default: recommended)")
     p.set_defaults(func=_bvh_info)

@@ -13,6 +13,7 @@ import platform
 import sys
 from pathlib import Path
 
+from bvhtune.cli import arguments
 from bvhtune.cli.main import UserError
 
 #: file name of the evaluation's metadata (seeds, parameters, counts)
@@ -33,10 +34,10 @@ def register(subparsers) -> None:
     )
     p.add_argument("--traces", required=True, type=Path,
                    help="directory holding the baseline trace files (searched recursively)")
-    p.add_argument("--splits", type=int, default=15, help="number of random splits (paper: 15)")
-    p.add_argument("--train-fraction", type=float, default=0.8,
+    p.add_argument("--splits", type=arguments.positive_int, default=15, help="number of random splits (paper: 15)")
+    p.add_argument("--train-fraction", type=arguments.open_fraction, default=0.8,
                    help="fraction of each scene's cameras used for training (paper: 0.8)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the splits")
+    p.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the splits")
     p.add_argument("--out", required=True, type=Path, help="output directory of the tables")
     p.add_argument("--objectives", nargs="+", default=None,
                    help="objectives to evaluate (default: all in the traces)")
@@ -48,15 +49,15 @@ def register(subparsers) -> None:
                         "(needed only when a prediction must be rendered)")
     p.add_argument("--cache", type=Path, default=None,
                    help="measurement cache directory (default: <traces>/cache)")
-    p.add_argument("--rbf-features", type=int, default=100, help="RBF feature count (paper: 100)")
-    p.add_argument("--rbf-width", type=float, default=1.0, help="RBF width ω (paper: 1)")
-    p.add_argument("--learning-rate", type=float, default=0.5, help="Greedy-GQ step α")
-    p.add_argument("--epochs", type=int, default=20, help="passes over the training samples")
-    p.add_argument("--decay", type=float, default=0.2,
+    p.add_argument("--rbf-features", type=arguments.positive_int, default=100, help="RBF feature count (paper: 100)")
+    p.add_argument("--rbf-width", type=arguments.positive_number, default=1.0, help="RBF width ω (paper: 1)")
+    p.add_argument("--learning-rate", type=arguments.positive_number, default=0.5, help="Greedy-GQ step α")
+    p.add_argument("--epochs", type=arguments.positive_int, default=20, help="passes over the training samples")
+    p.add_argument("--decay", type=arguments.non_negative_number, default=0.2,
                    help="epoch e uses α / (1 + decay·e)")
     p.add_argument("--step", choices=STEP_RULES, default="normalised",
                    help="how the Greedy-GQ step is kept stable")
-    p.add_argument("--ridge-alpha", type=float, default=1e-3,
+    p.add_argument("--ridge-alpha", type=arguments.positive_number, default=1e-3,
                    help="regularisation of the ridge oracle")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=run_evaluate)

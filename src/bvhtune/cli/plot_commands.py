@@ -243,7 +243,7 @@ def register(subparsers) -> None:
     p.add_argument("--objectives", required=True, nargs="+", help="objectives searched")
     p.add_argument("--cameras-per-job", type=arguments.positive_int, default=10)
     p.add_argument("--splits", type=arguments.positive_int, default=15)
-    p.add_argument("--train-fraction", type=float, default=0.8)
+    p.add_argument("--train-fraction", type=arguments.open_fraction, default=0.8)
     p.add_argument("--profile", default="")
     p.add_argument("--out", required=True, type=Path, help="markdown file to write")
     p.set_defaults(func=estimate)

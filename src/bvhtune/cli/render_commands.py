@@ -156,7 +156,7 @@ def register(subparsers) -> None:
                    help="estimator: MIS (§3.1), light sampling only, BSDF sampling only")
     p.add_argument("--out", required=True, help="tone-mapped PNG to write")
     p.add_argument("--npy", help="also write the float32 linear image here")
-    p.add_argument("--exposure", type=float, default=1.0)
+    p.add_argument("--exposure", type=arguments.positive_number, default=1.0)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=render)
 
@@ -164,7 +164,7 @@ def register(subparsers) -> None:
     _add_common(p, width=256, height=192, spp=32)
     p.add_argument("--out", required=True, help="PNG to write")
     p.add_argument("--npy", help="also write the float32 linear image here")
-    p.add_argument("--exposure", type=float, default=1.0)
+    p.add_argument("--exposure", type=arguments.positive_number, default=1.0)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=preview)
 

@@ -67,11 +67,11 @@ def _add_rbf(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("RBF model (§4.2; as `bvhtune evaluate`)")
     g.add_argument("--rbf-features", type=arguments.positive_int, default=100,
                    help="RBF feature count (paper: 100)")
-    g.add_argument("--rbf-width", type=float, default=1.0, help="RBF width ω (paper: 1)")
-    g.add_argument("--learning-rate", type=float, default=0.5, help="Greedy-GQ step α")
+    g.add_argument("--rbf-width", type=arguments.positive_number, default=1.0, help="RBF width ω (paper: 1)")
+    g.add_argument("--learning-rate", type=arguments.positive_number, default=0.5, help="Greedy-GQ step α")
     g.add_argument("--epochs", type=arguments.positive_int, default=20,
                    help="passes over the training samples")
-    g.add_argument("--decay", type=float, default=0.2, help="epoch e uses α / (1 + decay·e)")
+    g.add_argument("--decay", type=arguments.non_negative_number, default=0.2, help="epoch e uses α / (1 + decay·e)")
     g.add_argument("--step", choices=STEP_RULES, default="normalised",
                    help="how the Greedy-GQ step is kept stable")
 
@@ -124,7 +124,7 @@ def register(subparsers) -> None:
     h.add_argument("--starts", nargs="+", choices=STARTS, default=list(STARTS),
                    help="empty models, or warm-started from the other scenes' baselines")
     h.add_argument("--runs", type=arguments.positive_int, default=1, help="independent runs per ε")
-    h.add_argument("--seed", type=int, default=0, help="seed of the runs")
+    h.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the runs")
     _add_rbf(h)
     h.add_argument("--out", required=True, type=Path, help="output directory")
     h.set_defaults(func=run_hybrid)
@@ -140,8 +140,8 @@ def register(subparsers) -> None:
     m.add_argument("--table-fractions", nargs="+", type=arguments.fraction,
                    default=list(DEFAULT_TABLE_FRACTIONS),
                    help="fractions of each split's training cameras kept (per scene)")
-    m.add_argument("--seed", type=int, default=0, help="seed of the table subsampling")
-    m.add_argument("--ridge-alpha", type=float, default=1e-3,
+    m.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the table subsampling")
+    m.add_argument("--ridge-alpha", type=arguments.positive_number, default=1e-3,
                    help="regularisation of the ridge oracle")
     _add_rbf(m)
     m.add_argument("--out", required=True, type=Path, help="output directory")
@@ -160,7 +160,8 @@ def register(subparsers) -> None:
                    help="repeats per measurement compared")
     r.add_argument("--trials", type=arguments.positive_int, default=3,
                    help="independent re-measurements of every configuration")
-    r.add_argument("--seed", type=int, default=0, help="seed of the measuring order")
+    r.add_argument("--seed", type=arguments.non_negative_int, default=0,
+                   help="seed of the measuring order")
     r.add_argument("--out", required=True, type=Path, help="output directory")
     r.set_defaults(func=run_repeats)
 

@@ -21,6 +21,7 @@ import math
 import sys
 from pathlib import Path
 
+from bvhtune.cli import arguments
 from bvhtune.tune.objectives import OBJECTIVES, PAPER_OBJECTIVES
 
 
@@ -35,26 +36,26 @@ def register(subparsers) -> None:
     )
     tune.add_argument("--scene", required=True, type=Path, help="scene file (YAML)")
     tune.add_argument("--cameras", required=True, type=Path, help="camera table (CSV)")
-    tune.add_argument("--camera", type=int, action="append", metavar="K",
+    tune.add_argument("--camera", type=arguments.non_negative_int, action="append", metavar="K",
                       help="only camera K (0-based row of the camera table); repeatable")
     tune.add_argument("--objective", action="append", choices=sorted(OBJECTIVES),
                       help="objective to minimise; repeatable (default: render_time and total_time)")
-    tune.add_argument("--iterations", type=int, default=80, help="search iterations (default 80)")
-    tune.add_argument("--seed", type=int, default=0, help="seed of the Latin hypercube (default 0)")
+    tune.add_argument("--iterations", type=arguments.positive_int, default=80, help="search iterations (default 80)")
+    tune.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the Latin hypercube (default 0)")
     tune.add_argument("--out", required=True, type=Path, help="output directory")
     tune.add_argument("--cache", type=Path, default=None,
                       help="measurement cache directory (default OUT/cache); share it across runs")
     tune.add_argument("--writer", default="tune",
                       help="name prefix of this run's cache segment (e.g. the workflow job)")
     group = tune.add_argument_group("measurement settings (part of the cache key)")
-    group.add_argument("--width", type=int, default=128)
-    group.add_argument("--height", type=int, default=128)
-    group.add_argument("--max-bounces", type=int, default=3)
-    group.add_argument("--render-seed", type=int, default=0, help="seed of the path tracer")
-    group.add_argument("--repeats", type=int, default=1,
+    group.add_argument("--width", type=arguments.positive_int, default=128)
+    group.add_argument("--height", type=arguments.positive_int, default=128)
+    group.add_argument("--max-bounces", type=arguments.non_negative_int, default=3)
+    group.add_argument("--render-seed", type=arguments.non_negative_int, default=0, help="seed of the path tracer")
+    group.add_argument("--repeats", type=arguments.positive_int, default=1,
                        help="measurements per configuration (medians are used)")
-    group.add_argument("--threads", type=int, default=None)
-    group.add_argument("--detail", type=float, default=None, help="scene level of detail")
+    group.add_argument("--threads", type=arguments.positive_int, default=None)
+    group.add_argument("--detail", type=arguments.positive_number, default=None, help="scene level of detail")
     tune.add_argument("--json", action="store_true", help="print the results as JSON")
     tune.set_defaults(func=run_tune)
 

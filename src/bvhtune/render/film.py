@@ -69,6 +69,11 @@ def tonemap(image: np.ndarray, exposure: float = 1.0) -> np.ndarray:
 
     NaN or infinite pixels (there should be none) are shown as magenta so they are seen.
     """
+    # NaN would turn every pixel black and 0 or less as well: an image that looks rendered
+    # but shows nothing, so refuse the exposure instead
+    if isinstance(exposure, bool) or not isinstance(exposure, (int, float, np.number)) \
+            or not np.isfinite(exposure) or exposure <= 0:
+        raise ValueError(f"exposure must be a positive finite number, got {exposure!r}")
     image = np.asarray(image, dtype=np.float64)
     if image.ndim != 3 or image.shape[2] != 3:
         raise ValueError(f"image must have shape (H, W, 3), got {image.shape}")
