@@ -25,12 +25,9 @@ include: "workflow/rules/report.smk"
 include: "workflow/rules/tradeoffs.smk"
 
 
-# The whole reproduction: every scene's tables, every figure and the summary.
+# The whole reproduction: every scene's tables, every figure and the summary, and every
+# intermediate file they are made from (every_result).
 rule all:
     default_target: True
     input:
-        expand(f"{RESULTS}/{{scene}}/indicators.csv", scene=SCENES),
-        f"{RESULTS}/runtime_estimate.md",
-        all_figures(),
-        TRADEOFF_FIGURE_FILES,
-        f"{RESULTS}/summary.md",
+        every_result(),

@@ -2,6 +2,8 @@
 
 Every artifact of the pipeline is written this way, so an interrupted run never leaves a
 half-written file behind: readers see the old file or the new one, nothing in between.
+The file gets the mode a plain ``open(path, "w")`` would give it (0666 minus the umask),
+not the 0600 of ``tempfile.mkstemp``.
 """
 
 from __future__ import annotations
@@ -15,8 +17,29 @@ from typing import Any, Callable, Iterator
 
 import pandas as pd
 
-__all__ = ["atomic_path", "write_atomic", "write_text_atomic", "write_csv_atomic",
+__all__ = ["current_umask", "atomic_path", "write_atomic", "write_text_atomic", "write_csv_atomic",
            "write_json_atomic"]
+
+
+#: the mode of a new file before the umask (that of ``open(path, "w")``)
+NEW_FILE_MODE = 0o666
+
+
+def current_umask() -> int:
+    """The process's umask.
+
+    ``os.umask`` can only read it by setting it, which would race with other threads
+    creating files; on Linux, /proc/self/status reports it without changing it.
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 @contextmanager
@@ -30,7 +53,13 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[str]:
     directory = path.parent if str(path.parent) else Path(".")
     directory.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=directory)
-    os.close(fd)
+    try:
+        # mkstemp makes the file 0600; give it the mode open() would (0666 minus the
+        # umask), so that results on a shared file system are readable by whoever the
+        # umask allows, like every other file the pipeline writes
+        os.fchmod(fd, NEW_FILE_MODE & ~current_umask())
+    finally:
+        os.close(fd)
     try:
         yield tmp
         os.replace(tmp, path)

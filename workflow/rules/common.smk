@@ -17,12 +17,33 @@
 
 from pathlib import Path
 
+import os
 import sys
 
 import yaml
 from snakemake.exceptions import WorkflowError
+from snakemake.io import strip_wildcard_constraints
 from snakemake.utils import validate
 
+import math
+
+
+def _check_finite(value, key=""):
+    """Every number of the profile is finite, checked before the schema: JSON Schema knows
+    no NaN or infinity, and every bound (minimum, exclusiveMinimum, ...) holds for NaN,
+    because no comparison with NaN is true.  YAML's .nan and .inf would otherwise reach
+    the jobs and fail there, hours into a run."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"config {key}: {value!r} is not a finite number")
+    if isinstance(value, dict):
+        for name, item in value.items():
+            _check_finite(item, f"{key}.{name}" if key else str(name))
+    elif isinstance(value, (list, tuple)):
+        for i, item in enumerate(value):
+            _check_finite(item, f"{key}[{i}]")
+
+
+_check_finite(config)
 validate(config, schema="../schemas/config.schema.yaml")
 
 # Timing jobs (measurements) claim every core (threads) and one unit of the "timing"
@@ -33,6 +54,12 @@ if "timing" not in workflow.global_resources:
     workflow.register_resource("timing", 1)
 
 REPO = Path(workflow.basedir)
+# The repository relative to the working directory (Snakemake has changed into it by now).
+# Inputs and params name the repository's files (scenes, plotting modules) by this path:
+# Snakemake records input paths and params with every result, so absolute paths would
+# make a project that was moved, copied or mounted elsewhere (repository and results
+# together) rerun every job ("Set of input files has changed").
+REPO_PATH = Path(os.path.relpath(REPO))
 
 # The software environment of every rule, used with `--sdm conda` (snakemake --lint
 # asks every rule to name one); the path is relative to the rule files.
@@ -68,8 +95,25 @@ wildcard_constraints:
     scene="|".join(SCENES),
 
 
+def _hardware_threads():
+    """The threads a job may start: numba's pool, NUMBA_NUM_THREADS or every CPU."""
+    try:
+        return int(os.environ.get("NUMBA_NUM_THREADS") or os.cpu_count() or 1)
+    except ValueError:
+        return os.cpu_count() or 1
+
+
 def _check_config():
-    """What the schema cannot say: names that must refer to configured things."""
+    """What the schema cannot say: names that must refer to configured things, and
+    limits of this machine."""
+    threads = MEASUREMENT["threads"]
+    if threads is not None and threads > _hardware_threads():
+        raise ValueError(
+            f"config measurement.threads: {threads}, but this machine runs at most "
+            f"{_hardware_threads()} threads (numba's thread pool: os.cpu_count() or "
+            f"NUMBA_NUM_THREADS); use null for all of them.  On a cluster the limit is "
+            f"that of the node that reads the workflow, so give the nodes' own count"
+        )
     for scene in SCENES:
         path = REPO / config["scene_dir"] / f"{scene}.yaml"
         if not path.is_file():
@@ -133,8 +177,9 @@ _check_config()
 
 # -- scenes -------------------------------------------------------------------------------
 def scene_file(scene):
-    """The scene file of ``scene`` (an absolute path inside the repository)."""
-    return str(REPO / config["scene_dir"] / f"{scene}.yaml")
+    """The scene file of ``scene`` (inside the repository, relative to the working
+    directory; an absolute scene_dir stays absolute)."""
+    return str(REPO_PATH / config["scene_dir"] / f"{scene}.yaml")
 
 
 def scene_input(wildcards):
@@ -276,7 +321,7 @@ def plot_code(*modules, style=True):
     style), as inputs: editing one reruns exactly the figures drawn with it (and nothing
     upstream)."""
     names = (*(("style",) if style else ()), *modules)
-    return [str(REPO / "src" / "bvhtune" / "plots" / f"{m}.py") for m in names]
+    return [str(REPO_PATH / "src" / "bvhtune" / "plots" / f"{m}.py") for m in names]
 
 
 def figure(name):
@@ -329,6 +374,23 @@ EVALUATION_FILES = [
 ]
 
 
+def every_result():
+    """Every file a rule makes, intermediate or final, except logs and benchmarks (they
+    record how a run went; a tune job rerun to remake a benchmark would time a replay).
+
+    Snakemake (since 7.7) does not rebuild a deleted intermediate file while the files
+    made from it are present: only a file a target asks for is checked for being missing.
+    So `all` asks for every one of them, and deleting any (a cameras.csv, a trace,
+    evaluation/, a trade-off table) reruns the job that made it and every job downstream.
+    """
+    files = []
+    for r in workflow.rules:
+        for pattern in r.output:
+            # per-scene rules ({scene} is the only wildcard; its constraint is stripped)
+            files.extend(expand(strip_wildcard_constraints(pattern), scene=SCENES))
+    return list(dict.fromkeys(files))
+
+
 def write_config(values, path, log):
     """Write the configuration as YAML atomically (temp file + os.replace)."""
     import json
@@ -340,6 +402,12 @@ def write_config(values, path, log):
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+    # mkstemp makes the file 0600: give it open()'s mode (0666 minus the umask), as
+    # bvhtune.atomic does for every other result (this runs in Snakemake's own process,
+    # which need not have bvhtune)
+    umask = os.umask(0o022)
+    os.umask(umask)
+    os.fchmod(fd, 0o666 & ~umask)
     with os.fdopen(fd, "w") as fh:
         fh.write(text)
     os.replace(tmp, target)

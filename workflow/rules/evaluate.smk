@@ -28,7 +28,7 @@ rule evaluate:
         out=lambda wildcards, output: str(Path(output[0]).parent),
         cache=CACHE,
         # functions, so that "{scene}" reaches the CLI unexpanded
-        scene_path=lambda wildcards: f"{REPO / config['scene_dir']}/{{scene}}.yaml",
+        scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
         cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
         objectives=" ".join(OBJECTIVES),
         splits=EVALUATION["splits"],

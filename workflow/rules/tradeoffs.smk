@@ -99,7 +99,7 @@ rule tradeoff_hybrid_run:
         out=lambda wildcards, output: str(Path(output[0]).parent),
         cache=CACHE,
         # functions, so that "{scene}" reaches the CLI unexpanded
-        scene_path=lambda wildcards: f"{REPO / config['scene_dir']}/{{scene}}.yaml",
+        scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
         cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
         scenes=" ".join(TRADEOFF_SCENES["hybrid"]),
         objectives=" ".join(TRADEOFF_OBJECTIVES["hybrid"]),
@@ -173,7 +173,7 @@ rule tradeoff_model_size:
         out=lambda wildcards, output: str(Path(output[0]).parent),
         cache=CACHE,
         # functions, so that "{scene}" reaches the CLI unexpanded
-        scene_path=lambda wildcards: f"{REPO / config['scene_dir']}/{{scene}}.yaml",
+        scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
         cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
         objectives=" ".join(TRADEOFF_OBJECTIVES["model_size"]),
         features=" ".join(map(str, TRADEOFFS["model_size"]["rbf_features"])),
@@ -218,7 +218,7 @@ rule tradeoff_repeats:
         traces=traces_dir,
         out=lambda wildcards, output: str(Path(output[0]).parent),
         # functions, so that "{scene}" reaches the CLI unexpanded
-        scene_path=lambda wildcards: f"{REPO / config['scene_dir']}/{{scene}}.yaml",
+        scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
         cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
         scenes=" ".join(TRADEOFF_SCENES["repeats"]),
         objectives=" ".join(TRADEOFF_OBJECTIVES["repeats"]),

@@ -95,7 +95,15 @@ properties:
         uniqueItems: true
         items: {$ref: "#/$defs/objective"}
         default: [render_time, total_time]
-      iterations: {type: integer, minimum: 1, default: 80}
+      iterations:
+        description: >
+          search iterations per camera and objective; at least 2, because iteration 0
+          measures the recommended configuration itself (the start of the simplex), so a
+          one-iteration search finds nothing else and reports speedup 1 and 100% of the
+          roofline by construction
+        type: integer
+        minimum: 2
+        default: 80
       seed: {type: integer, minimum: 0, default: 0}
       cameras_per_job:
         description: >
