@@ -2,18 +2,33 @@
 
 The layout follows Embree's own wide nodes (BVH4/BVH8): an inner node stores the boxes of
 its children side by side, structure-of-arrays, so that the traversal tests all of a node's
-children in one loop over lanes that the compiler vectorises::
+children with one SIMD instruction per plane.  Each inner node is one 64-byte-aligned record
+of ``8 x width`` 32-bit words (``nodes``, a numpy record array; the record type carries the
+width, so that numba compiles one specialisation of every kernel per branching factor, with
+the lane count a compile-time constant)::
 
-    child_bounds[node, k, lane]   k = lo_x, lo_y, lo_z, hi_x, hi_y, hi_z   (float32)
-    child_ref[node, lane]         >= 0: an inner node; < 0: leaf number -1 - child_ref
+    nodes["bounds"][node, k, lane]  k = lo_x, lo_y, lo_z, hi_x, hi_y, hi_z   (float32)
+    nodes["refs"][node, lane]       the child reference: >= 0 an inner node, < 0 the leaf
+                                    number -1 - ref (int32)
+    nodes["pad"]                    keeps every record a whole number of cache lines
 
+The kernels read the references through ``node_refs``, an int32 view of the whole record
+array (``node_refs[node, REF_ROW, lane]``).  ``child_bounds`` (inner nodes, 6, width) and
+``child_ref`` (inner nodes, width) are views of the ``bounds`` and ``refs`` fields.
 ``width`` is the configuration's branching factor; a node with fewer children pads its
-remaining lanes with a box at +infinity, which no ray enters.  Leaf ``i`` holds the
-``leaf_count[i]`` triangle references ``prim_ref[leaf_offset[i]:...]``; with spatial splits
-(quality 3) a triangle can be referenced from several leaves.  ``leaf_triangles`` holds the
-precomputed vertices of every reference (``compact=False``), or is empty (``compact=True``:
-vertices are gathered through ``triangles`` and ``vertices`` at hit time).  ``root`` is the
-reference of the root (0, or -1 when the whole tree is one leaf) and ``root_bounds`` its box.
+remaining lanes with a box at +infinity, which no ray enters (reference 0, never followed).
+
+Leaf ``i`` holds the ``leaf_count[i]`` triangle references ``prim_ref[leaf_offset[i]:...]``;
+with spatial splits (quality 3) a triangle can be referenced from several leaves.
+``leaf_triangles`` holds the precomputed vertices of every reference (``compact=False``), or
+is empty (``compact=True``: vertices are gathered through ``triangles`` and ``vertices`` at
+hit time).  ``root`` is the reference of the root (0, or -1 when the whole tree is one leaf),
+``root_bounds`` its box, ``root_node`` a one-record node holding that box in lane 0 (so the
+root box is tested by the same code as any other box) and ``coord_bound`` the largest
+coordinate magnitude per axis, which bounds the rounding error of the float32 box test.
+
+Repacking the builder's arrays into records happens when a :class:`FlatBVH` is constructed,
+i.e. inside :func:`~bvhtune.bvh.build.build_bvh`, so it counts as build time (flattening).
 """
 
 from __future__ import annotations
@@ -22,12 +37,19 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of"]
+__all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of", "node_dtype", "pack_nodes", "NODE_ROWS",
+           "REF_ROW"]
+
+#: 32-bit words per lane of a node record: 6 bound planes, the child reference, padding
+NODE_ROWS = 8
+#: row of a node record holding the child references
+REF_ROW = 6
+_ALIGN = 64
 
 
-class FlatBVH(NamedTuple):
-    child_bounds: np.ndarray    # float32 (inner nodes, 6, width)
-    child_ref: np.ndarray       # int32 (inner nodes, width)
+class _FlatBVHFields(NamedTuple):
+    child_bounds: np.ndarray    # float32 (inner nodes, 6, width), a view of nodes["bounds"]
+    child_ref: np.ndarray       # int32 (inner nodes, width), a view of nodes["refs"]
     leaf_offset: np.ndarray     # int32 (leaves,) first entry of prim_ref
     leaf_count: np.ndarray      # int32 (leaves,) number of references
     prim_ref: np.ndarray        # int32 (P,) triangle ids in leaf order
@@ -37,8 +59,73 @@ class FlatBVH(NamedTuple):
     triangles: np.ndarray       # int32 (T, 3) the scene's triangles
     width: int                  # lanes per inner node (the branching factor)
     root: int                   # 0 (inner node 0) or -1 (leaf 0)
-    robust: int                 # 1: watertight triangles + conservative boxes
+    robust: int                 # 1: watertight triangle test
     compact: int                # 1: index-only leaves
+    nodes: np.ndarray           # node_dtype(width) (inner nodes,), 64-byte aligned records
+    node_refs: np.ndarray       # int32 (inner nodes, NODE_ROWS, width) view of nodes
+    root_node: np.ndarray       # node_dtype(width) (1,): the root box in lane 0
+    coord_bound: np.ndarray     # float64 (3,) max |coordinate| per axis over all boxes
+
+
+def _aligned_empty(shape, dtype, align=_ALIGN):
+    """Uninitialised array whose data pointer is aligned to ``align`` bytes."""
+    dtype = np.dtype(dtype)
+    nbytes = int(np.prod(shape)) * dtype.itemsize
+    raw = np.empty(nbytes + align, np.uint8)
+    start = (-raw.ctypes.data) % align
+    return raw[start:start + nbytes].view(dtype).reshape(shape)
+
+
+def node_dtype(width: int) -> np.dtype:
+    """The record of one inner node (see the module docstring): NODE_ROWS x width words."""
+    width = int(width)
+    return np.dtype([("bounds", np.float32, (6, width)), ("refs", np.int32, (width,)),
+                     ("pad", np.int32, (width,))])
+
+
+def pack_nodes(child_bounds: np.ndarray, child_ref: np.ndarray) -> np.ndarray:
+    """One 64-byte-aligned record per inner node: bounds in rows 0..5, refs in row 6.
+
+    Padding lanes keep their +inf boxes and get reference 0 (never followed: no ray enters
+    a box at +inf).
+    """
+    n, _, width = child_bounds.shape
+    nodes = _aligned_empty((n,), node_dtype(width))
+    nodes["bounds"] = child_bounds
+    nodes["refs"] = np.where(np.isfinite(child_bounds[:, 0]), child_ref, 0)
+    nodes["pad"] = 0
+    return nodes
+
+
+class FlatBVH(_FlatBVHFields):
+    """The flattened BVH (see the module docstring).
+
+    Constructed from the builder's arrays (the first 13 fields); the node records and the
+    derived fields are computed here unless given (numba passes all fields when it boxes one).
+    """
+
+    __slots__ = ()
+
+    def __new__(cls, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, leaf_triangles,
+                root_bounds, vertices, triangles, width, root, robust, compact, nodes=None,
+                node_refs=None, root_node=None, coord_bound=None):
+        width = int(width)
+        if nodes is None:
+            child_bounds = np.asarray(child_bounds, np.float32).reshape(-1, 6, width)
+            child_ref = np.asarray(child_ref, np.int32).reshape(-1, width)
+            nodes = pack_nodes(child_bounds, child_ref)
+            node_refs = nodes.view(np.int32).reshape(-1, NODE_ROWS, width)
+            child_bounds = nodes["bounds"]
+            child_ref = nodes["refs"]
+            root_bounds = np.asarray(root_bounds, np.float32)
+            root_node = pack_nodes(np.where(np.arange(width) == 0, root_bounds[None, :, None],
+                                            np.float32(np.inf))[None].reshape(1, 6, width),
+                                   np.full((1, width), root, np.int32))
+            lo, hi = root_bounds[:3].astype(np.float64), root_bounds[3:].astype(np.float64)
+            coord_bound = np.maximum(np.abs(lo), np.abs(hi))
+        return super().__new__(cls, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref,
+                               leaf_triangles, root_bounds, vertices, triangles, width, root,
+                               robust, compact, nodes, node_refs, root_node, coord_bound)
 
 
 def leaf_of(ref: int) -> int:
@@ -48,8 +135,8 @@ def leaf_of(ref: int) -> int:
 
 def bvh_nbytes(bvh: FlatBVH) -> int:
     """Bytes of the acceleration structure itself (the scene's vertex and index arrays excluded)."""
-    return int(sum(a.nbytes for a in (bvh.child_bounds, bvh.child_ref, bvh.leaf_offset,
-                                      bvh.leaf_count, bvh.prim_ref, bvh.leaf_triangles)))
+    return int(sum(a.nbytes for a in (bvh.nodes, bvh.leaf_offset, bvh.leaf_count, bvh.prim_ref,
+                                      bvh.leaf_triangles)))
 
 
 def _area(boxes: np.ndarray) -> np.ndarray:

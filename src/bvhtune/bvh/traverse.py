@@ -2,20 +2,47 @@
 
 ``ray_closest_hit`` and ``ray_any_hit`` are numba device functions for other kernels (the
 path tracer calls them for every ray); ``trace_closest`` and ``trace_any`` are the Python
-wrappers over arrays of rays, parallel across threads.
+wrappers over arrays of rays, parallel across threads over chunks of rays, each chunk traced
+by a serial kernel.
+
+The kernels follow the design of Embree's single-ray traversal (``BVHNIntersector1``), as
+the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
+
+* the node width is a compile-time constant: the node records' type carries it
+  (:func:`~bvhtune.bvh.flat.node_dtype`), so numba compiles one specialisation per branching
+  factor (Table 1 ``branchingFactor``);
+* one inner node's boxes are tested together by explicit SIMD code (``_box_hits``, LLVM
+  vector IR): per plane one float32 FMA ``t = b * (1/d) - o * (1/d)`` with ``o * (1/d)``
+  precomputed per ray, the near and far planes chosen once per ray from the direction's
+  signs, min/max, and one compare that yields the hit lanes as a bit mask;
+* the bit mask is walked with count-trailing-zeros, in Embree's order: one child hit, descend
+  without touching the stack; two, push the far one and descend into the near one; more,
+  push them and sort only the new entries by distance, then continue with the nearest;
+* node records are 64-byte aligned, bounds and child references together
+  (:mod:`bvhtune.bvh.flat`);
+* leaves are tested one triangle at a time in float64 (Möller–Trumbore, or the watertight
+  test in robust mode).
+
+The float32 box test is *conservative*: each slab distance is moved outwards by a per-ray
+bound on its rounding error (``_BOX_ERROR``, see ``_ray_constants``), the query interval is
+rounded outwards to float32, and the closest hit so far is rounded up before boxes are
+clipped against it.  So rounding never culls a box the ray really touches before the
+closest hit, and the closest hit (float64 triangle test, ties broken by the smaller triangle
+id) does not depend on the tree: every configuration with the same ``robust`` flag returns
+the same hits.
 
 Deterministic cost measure: every kernel increments ``counters[0]`` by the number of nodes
 visited (the root box, each inner node whose lanes were tested, each leaf) and
-``counters[1]`` by the number of ray/triangle tests.  These counts
-depend on the tree (and so on the Table 1 configuration) but not on timing noise.
+``counters[1]`` by the number of ray/triangle tests.  These counts depend on the tree (and
+so on the Table 1 configuration) but not on timing noise.
 
-Two intersection modes (Table 1 ``robust``):
+Two intersection modes (Table 1 ``robust``), which differ only in the triangle test:
 
-* plain: Möller–Trumbore ray/triangle test and slab box tests;
+* plain: Möller–Trumbore (float64, no back-face culling);
 * robust: the watertight ray/triangle test of Woop, Benthin and Wald (JCGT 2013), which
-  never lets a ray slip between triangles sharing an edge, and box tests whose far distance
-  is enlarged by ``1 + 2 gamma(3)`` so that rounding cannot cull a box the ray touches
-  (Ize 2013, as in pbrt-v4).
+  never lets a ray slip between triangles sharing an edge.
+
+The box test is the same conservative float32 test in both modes.
 
 Ties (two triangles at exactly the same distance, e.g. at a shared edge) are broken by the
 smaller triangle id, so the closest hit does not depend on the order nodes are visited in:
@@ -25,21 +52,121 @@ the image does not depend on the tree.
 from __future__ import annotations
 
 import numpy as np
-from numba import carray, njit, prange
+from llvmlite import ir
+from numba import carray, njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
-from .flat import FlatBVH
-from .pointers import stack_buffer_float64, stack_buffer_int32
+from .flat import NODE_ROWS, REF_ROW, FlatBVH
+from .pointers import stack_buffer_int32
 
 __all__ = ["ray_closest_hit", "ray_any_hit", "trace_closest", "trace_any", "STACK_SIZE"]
 
 #: traversal stack entries: depth 64 with up to 7 siblings pushed per level, plus the root
 STACK_SIZE = 7 * 64 + 8
 _TINY = 1e-30
-_EPS32 = 2.0**-24
-_GAMMA3 = 3.0 * _EPS32 / (1.0 - 3.0 * _EPS32)
-_ROBUST_BOX_SCALE = 1.0 + 2.0 * _GAMMA3  # pbrt-v4's tMax *= 1 + 2 gamma(3), float32 gamma
+#: bound on the rounding error of one float32 slab distance, in units of
+#: |1/d| * (max|b| + |o|) per axis: 1/d and o/d rounded to float32 (one unit each) and the
+#: FMA's single rounding (one unit), plus a unit of slack; see ``_ray_constants``
+_BOX_ERROR = 4.0 * 2.0**-24
 _NO_HIT = -1
+_FLT_MAX = np.float32(3.4028234663852886e38)
 
+
+# --- SIMD building blocks (LLVM IR through numba intrinsics) --------------------------------
+
+@intrinsic
+def _cttz(typingctx, x):
+    """Count trailing zeros of a non-zero integer (one ``tzcnt``): the lowest set lane."""
+    if not isinstance(x, types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.cttz(args[0], ir.Constant(ir.IntType(1), 1))
+
+    return x(x), codegen
+
+
+@intrinsic
+def _stack_buffer_float32(typingctx, count):
+    """``count`` float32 on the machine stack of the calling function (entry-block alloca)."""
+    if not isinstance(count, types.IntegerLiteral):
+        return None
+    n = count.literal_value
+
+    def codegen(context, builder, signature, args):
+        return cgutils.alloca_once(builder, ir.FloatType(), size=n)
+
+    return types.CPointer(types.float32)(count), codegen
+
+
+@intrinsic
+def _box_hits(typingctx, nodes, node, rows, ray, tnear, tfar, dist):
+    """Slab test of the W child boxes of one node record, as vector code.
+
+    ``nodes`` is the array of node records (float32 (NODE_ROWS, W) each), ``rows`` the 6 rows
+    (near x, y, z; far x, y, z) picked once per ray from the direction's signs, ``ray`` the
+    9 float32 constants of ``_ray_constants`` (1/d, then the near and far offsets), and
+    ``[tnear, tfar]`` the query interval.  Emits 6 FMAs, min/max and one compare over a
+    ``<W x float>`` vector; stores the W entry distances to ``dist`` and returns the hit
+    lanes as a bit mask.  Written out because numba's loop auto-vectorisation falls back to
+    scalar code at some widths.
+    """
+    if not (isinstance(nodes, types.Array) and isinstance(nodes.dtype, types.Record)
+            and nodes.ndim == 1 and isinstance(node, types.Integer)
+            and isinstance(rows, types.UniTuple) and rows.count == 6
+            and isinstance(ray, types.UniTuple) and ray.count == 9 and ray.dtype == types.float32
+            and tnear == types.float32 and tfar == types.float32
+            and isinstance(dist, types.CPointer) and dist.dtype == types.float32):
+        return None
+    bounds = nodes.dtype.typeof("bounds")
+    if bounds.dtype != types.float32 or len(bounds.shape) != 2 or bounds.shape[0] != 6:
+        return None
+    width = bounds.shape[1]
+    sig = types.int64(nodes, node, rows, ray, tnear, tfar, dist)
+
+    def codegen(context, builder, signature, args):
+        nodes_v, node_v, rows_v, ray_v, tnear_v, tfar_v, dist_v = args
+        data = builder.bitcast(context.make_array(signature.args[0])(context, builder, nodes_v).data,
+                               ir.FloatType().as_pointer())
+        i32, i64 = ir.IntType(32), ir.IntType(64)
+        vec = ir.VectorType(ir.FloatType(), width)
+        broadcast = ir.Constant(ir.VectorType(i32, width), [0] * width)
+
+        def splat(x):
+            v = builder.insert_element(ir.Constant(vec, ir.Undefined), x, ir.Constant(i32, 0))
+            return builder.shuffle_vector(v, ir.Constant(vec, ir.Undefined), broadcast)
+
+        base = builder.mul(context.cast(builder, node_v, signature.args[1], types.int64),
+                           ir.Constant(i64, NODE_ROWS * width))
+        planes = []
+        for k in range(6):
+            row = context.cast(builder, builder.extract_value(rows_v, k), rows.dtype, types.int64)
+            at = builder.add(base, builder.mul(row, ir.Constant(i64, width)))
+            planes.append(builder.load(builder.bitcast(builder.gep(data, [at]), vec.as_pointer()),
+                                       align=4))
+        consts = [splat(builder.extract_value(ray_v, k)) for k in range(9)]
+        fma = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(vec, [vec, vec, vec]), f"llvm.fma.v{width}f32")
+        # t = plane * (1/d) + offset: near planes with the near offsets, far with the far ones
+        t = [builder.call(fma, [planes[k], consts[k % 3], consts[3 + k]]) for k in range(6)]
+
+        def vmax(a, b):
+            return builder.select(builder.fcmp_ordered(">", a, b), a, b)
+
+        def vmin(a, b):
+            return builder.select(builder.fcmp_ordered("<", a, b), a, b)
+
+        entry = vmax(vmax(t[0], t[1]), vmax(t[2], splat(tnear_v)))
+        leave = vmin(vmin(t[3], t[4]), vmin(t[5], splat(tfar_v)))
+        hit = builder.fcmp_ordered("<=", entry, leave)
+        builder.store(entry, builder.bitcast(dist_v, vec.as_pointer()), align=4)
+        return builder.zext(builder.bitcast(hit, ir.IntType(width)), i64)
+
+    return sig, codegen
+
+
+# --- per-ray constants -----------------------------------------------------------------------
 
 @njit(cache=True, inline="always")
 def _safe_inverse(d):
@@ -50,43 +177,54 @@ def _safe_inverse(d):
 
 
 @njit(cache=True, inline="always")
-def _slab(lo, hi, o, inv, tnear, tfar):
-    """Clip [tnear, tfar] by one slab; written with selects so the lane loop vectorises."""
-    t0 = (lo - o) * inv
-    t1 = (hi - o) * inv
-    near = t0 if t0 < t1 else t1
-    far = t1 if t0 < t1 else t0
-    return (tnear if tnear > near else near), (tfar if tfar < far else far)
+def _float32_up(x):
+    """The smallest float32 >= x, but at most the largest finite float32.
 
-
-@njit(cache=True, inline="always")
-def _lanes_entry(boxes, node, width, ox, oy, oz, ix, iy, iz, tmin, tmax, robust, lane_t):
-    """Entry distance into every child box of a wide node (+inf where the ray misses).
-
-    One loop over the lanes with no branches: the compiler vectorises it, as Embree tests
-    a BVH4/BVH8 node's boxes with one SIMD instruction each.
+    The clip keeps padding lanes (boxes at +inf, entered at t = +inf) out of the query
+    interval of unbounded rays.
     """
-    scale = _ROBUST_BOX_SCALE if robust else 1.0
-    for lane in range(width):
-        tn, tf = _slab(boxes[node, 0, lane], boxes[node, 3, lane], ox, ix, tmin, tmax)
-        tn, tf = _slab(boxes[node, 1, lane], boxes[node, 4, lane], oy, iy, tn, tf)
-        tn, tf = _slab(boxes[node, 2, lane], boxes[node, 5, lane], oz, iz, tn, tf)
-        tf = tf * scale
-        # re-clip the enlarged far distance to the query interval
-        tf = tf if tf < tmax else tmax
-        lane_t[lane] = tn if tn <= tf else np.inf
+    y = np.float32(x)
+    if y < x:
+        y = np.nextafter(y, np.float32(np.inf))
+    return min(y, _FLT_MAX)
 
 
 @njit(cache=True, inline="always")
-def _root_entry(b, ox, oy, oz, ix, iy, iz, tmin, tmax, robust):
-    """Entry distance into the root box, or +inf if the ray misses it in [tmin, tmax]."""
-    tn, tf = _slab(b[0], b[3], ox, ix, tmin, tmax)
-    tn, tf = _slab(b[1], b[4], oy, iy, tn, tf)
-    tn, tf = _slab(b[2], b[5], oz, iz, tn, tf)
-    if robust:
-        tf = min(tf * _ROBUST_BOX_SCALE, tmax)
-    return tn if tn <= tf else np.inf
+def _float32_down(x):
+    """The largest float32 <= x."""
+    y = np.float32(x)
+    if y > x:
+        y = np.nextafter(y, np.float32(-np.inf))
+    return y
 
+
+@njit(cache=True, inline="always")
+def _ray_constants(bound, ox, oy, oz, dx, dy, dz):
+    """Record rows and float32 constants of the conservative box test for one ray.
+
+    Per axis, the box test computes ``t = fma(b, f32(1/d), c)`` with ``c = -(o/d)`` rounded
+    to float32.  Against the exact ``(b - o) / d``, the three roundings (1/d, c, the FMA)
+    each err by at most one float32 unit of ``|1/d| (|b| + |o|)``, and ``|b| <= bound``
+    for every box of the tree.  So the near planes use ``c = -(o/d + E)`` and the far planes
+    ``c = -(o/d - E)`` with ``E = _BOX_ERROR |1/d| (bound + |o|)``: the computed entry is
+    never later, the computed exit never earlier than the exact one.
+    """
+    ix, iy, iz = _safe_inverse(dx), _safe_inverse(dy), _safe_inverse(dz)
+    ex = _BOX_ERROR * abs(ix) * (bound[0] + abs(ox))
+    ey = _BOX_ERROR * abs(iy) * (bound[1] + abs(oy))
+    ez = _BOX_ERROR * abs(iz) * (bound[2] + abs(oz))
+    ray = (np.float32(ix), np.float32(iy), np.float32(iz),
+           np.float32(-(ox * ix + ex)), np.float32(-(oy * iy + ey)), np.float32(-(oz * iz + ez)),
+           np.float32(-(ox * ix - ex)), np.float32(-(oy * iy - ey)), np.float32(-(oz * iz - ez)))
+    # near plane: lo for a positive direction, hi for a negative one (rows 0..2 / 3..5)
+    nx = 0 if ix >= 0.0 else 3
+    ny = 1 if iy >= 0.0 else 4
+    nz = 2 if iz >= 0.0 else 5
+    rows = (nx, ny, nz, (nx + 3) % 6, (ny + 3) % 6, (nz + 3) % 6)
+    return rows, ray
+
+
+# --- triangle tests (float64) ---------------------------------------------------------------
 
 @njit(cache=True, inline="always")
 def _triangle_vertices(compact, prim_ref, leaf_triangles, tris, vs, ref):
@@ -186,23 +324,25 @@ def _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, ref,
     return _moller_trumbore(v, ox, oy, oz, dx, dy, dz)
 
 
-@njit(cache=True, error_model="numpy")
+
+# --- single-ray kernels ----------------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy", boundscheck=False)
 def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """Closest intersection of one ray with the BVH's triangles in (tmin, tmax).
 
     Returns ``(t, prim, u, v)`` with ``prim = -1`` on a miss; ``u, v`` are the barycentric
     weights of the triangle's second and third vertex (Embree's convention).  Counts every
-    node visited (an inner node's lanes are tested together) in ``counters[0]`` and every
-    ray/triangle test in ``counters[1]``.
+    node visited (the root box, then each inner node and leaf entered) in ``counters[0]`` and
+    every ray/triangle test in ``counters[1]``.
     """
-    ix, iy, iz = _safe_inverse(dx), _safe_inverse(dy), _safe_inverse(dz)
+    rows, ray = _ray_constants(bvh.coord_bound, ox, oy, oz, dx, dy, dz)
     kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz)
     # Hoist the arrays out of the tuple once per ray (no reference counting in the loop)
     robust = bvh.robust
     compact = bvh.compact
-    width = bvh.width
-    boxes = bvh.child_bounds
-    child_ref = bvh.child_ref
+    nodes = bvh.nodes
+    node_refs = bvh.node_refs
     leaf_offset = bvh.leaf_offset
     leaf_count = bvh.leaf_count
     prim_ref = bvh.prim_ref
@@ -213,51 +353,98 @@ def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     best_prim = _NO_HIT
     best_u = 0.0
     best_v = 0.0
-    if _root_entry(bvh.root_bounds, ox, oy, oz, ix, iy, iz, tmin, tmax, robust) == np.inf:
+    near32 = _float32_down(tmin)
+    far32 = _float32_up(tmax)   # the query's end, then the closest hit so far, rounded up
+    # lane entry distances, and the traversal stack, on the machine stack: no heap per ray
+    dist_p = _stack_buffer_float32(8)
+    dist = carray(dist_p, 8)
+    stack_ref = carray(stack_buffer_int32(STACK_SIZE), STACK_SIZE)
+    stack_t = carray(_stack_buffer_float32(STACK_SIZE), STACK_SIZE)
+    if (_box_hits(bvh.root_node, 0, rows, ray, near32, far32, dist_p) & 1) == 0:
         counters[0] += 1
         return np.inf, _NO_HIT, 0.0, 0.0
-    # traversal stack on the machine stack: no heap allocation per ray
-    stack_ref = carray(stack_buffer_int32(STACK_SIZE), STACK_SIZE)
-    stack_t = carray(stack_buffer_float64(STACK_SIZE), STACK_SIZE)
-    lane_t = carray(stack_buffer_float64(8), 8)
-    stack_ref[0] = bvh.root
-    stack_t[0] = tmin
-    top = 1
     visits = 1  # the root box
     tests = 0
-    while top > 0:
-        top -= 1
-        ref = stack_ref[top]
-        if stack_t[top] > best_t:
-            continue  # the closest hit so far lies before this box
+    node = bvh.root
+    top = 0
+    while True:
         visits += 1
-        if ref < 0:
-            leaf = -1 - ref
+        if node >= 0:
+            mask = _box_hits(nodes, node, rows, ray, near32, far32, dist_p)
+            if mask != 0:
+                # one child hit: descend without touching the stack
+                lane0 = _cttz(mask)
+                mask &= mask - 1
+                child0 = node_refs[node, REF_ROW, lane0]
+                if mask == 0:
+                    node = child0
+                    continue
+                # two: push the far one, descend into the near one
+                lane1 = _cttz(mask)
+                mask &= mask - 1
+                child1 = node_refs[node, REF_ROW, lane1]
+                d0 = dist[lane0]
+                d1 = dist[lane1]
+                if mask == 0:
+                    if d0 <= d1:
+                        stack_ref[top] = child1
+                        stack_t[top] = d1
+                        node = child0
+                    else:
+                        stack_ref[top] = child0
+                        stack_t[top] = d0
+                        node = child1
+                    top += 1
+                    continue
+                # more: push all, insertion-sort only the new entries (nearest on top)
+                base = top
+                stack_ref[top] = child0
+                stack_t[top] = d0
+                top += 1
+                lane = lane1
+                te = d1
+                child = child1
+                while True:
+                    j = top
+                    while j > base and stack_t[j - 1] < te:
+                        stack_t[j] = stack_t[j - 1]
+                        stack_ref[j] = stack_ref[j - 1]
+                        j -= 1
+                    stack_t[j] = te
+                    stack_ref[j] = child
+                    top += 1
+                    if mask == 0:
+                        break
+                    lane = _cttz(mask)
+                    mask &= mask - 1
+                    te = dist[lane]
+                    child = node_refs[node, REF_ROW, lane]
+                top -= 1
+                node = stack_ref[top]
+                continue
+        else:
+            leaf = -1 - node
             first = leaf_offset[leaf]
-            for r in range(first, first + leaf_count[leaf]):
-                tests += 1
+            count = leaf_count[leaf]
+            tests += count
+            for r in range(first, first + count):
                 t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
                                      ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
                 if t > tmin and t <= best_t and t < np.inf:
                     prim = prim_ref[r]
                     if t < best_t or best_prim == _NO_HIT or prim < best_prim:
                         best_t, best_prim, best_u, best_v = t, prim, u, v
-            continue
-        # Inner node: all lanes at once, then push the hit ones far-to-near so that the
-        # nearest child is popped first
-        _lanes_entry(boxes, ref, width, ox, oy, oz, ix, iy, iz, tmin, best_t, robust, lane_t)
-        base = top
-        for lane in range(width):
-            te = lane_t[lane]
-            if te != np.inf:
-                j = top
-                while j > base and stack_t[j - 1] < te:
-                    stack_t[j] = stack_t[j - 1]
-                    stack_ref[j] = stack_ref[j - 1]
-                    j -= 1
-                stack_t[j] = te
-                stack_ref[j] = child_ref[ref, lane]
-                top += 1
+                        far32 = _float32_up(best_t)
+        # pop the nearest entry that does not lie beyond the closest hit so far
+        found = False
+        while top > 0:
+            top -= 1
+            if stack_t[top] <= far32:
+                node = stack_ref[top]
+                found = True
+                break
+        if not found:
+            break
     counters[0] += visits
     counters[1] += tests
     if best_prim == _NO_HIT:
@@ -265,38 +452,60 @@ def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     return best_t, best_prim, best_u, best_v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", boundscheck=False)
 def ray_any_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
-    """True if any triangle intersects the ray in (tmin, tmax) (shadow rays)."""
-    ix, iy, iz = _safe_inverse(dx), _safe_inverse(dy), _safe_inverse(dz)
+    """True if any triangle intersects the ray in (tmin, tmax) (shadow rays).
+
+    Children are taken in lane order (for static layouts lane 0 holds the largest child):
+    the first hit lane is descended into, the others are pushed.
+    """
+    rows, ray = _ray_constants(bvh.coord_bound, ox, oy, oz, dx, dy, dz)
     kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz)
     robust = bvh.robust
     compact = bvh.compact
-    width = bvh.width
-    boxes = bvh.child_bounds
-    child_ref = bvh.child_ref
+    nodes = bvh.nodes
+    node_refs = bvh.node_refs
     leaf_offset = bvh.leaf_offset
     leaf_count = bvh.leaf_count
     prim_ref = bvh.prim_ref
     leaf_triangles = bvh.leaf_triangles
     tris = bvh.triangles
     vs = bvh.vertices
-    counters[0] += 1
-    if _root_entry(bvh.root_bounds, ox, oy, oz, ix, iy, iz, tmin, tmax, robust) == np.inf:
-        return False
+    near32 = _float32_down(tmin)
+    far32 = _float32_up(tmax)
+    dist_p = _stack_buffer_float32(8)
     stack_ref = carray(stack_buffer_int32(STACK_SIZE), STACK_SIZE)
-    lane_t = carray(stack_buffer_float64(8), 8)
-    stack_ref[0] = bvh.root
-    top = 1
+    counters[0] += 1
+    if (_box_hits(bvh.root_node, 0, rows, ray, near32, far32, dist_p) & 1) == 0:
+        return False
+    node = bvh.root
+    top = 0
     visits = 0
     tests = 0
     hit = False
-    while top > 0 and not hit:
-        top -= 1
-        ref = stack_ref[top]
+    while True:
         visits += 1
-        if ref < 0:
-            leaf = -1 - ref
+        if node >= 0:
+            mask = _box_hits(nodes, node, rows, ray, near32, far32, dist_p)
+            if mask != 0:
+                lane0 = _cttz(mask)
+                mask &= mask - 1
+                # push the other hit lanes highest first, so the next lowest is popped next
+                pushed = top
+                while mask != 0:
+                    lane = _cttz(mask)
+                    mask &= mask - 1
+                    stack_ref[top] = node_refs[node, REF_ROW, lane]
+                    top += 1
+                i, j = pushed, top - 1
+                while i < j:
+                    stack_ref[i], stack_ref[j] = stack_ref[j], stack_ref[i]
+                    i += 1
+                    j -= 1
+                node = node_refs[node, REF_ROW, lane0]
+                continue
+        else:
+            leaf = -1 - node
             first = leaf_offset[leaf]
             for r in range(first, first + leaf_count[leaf]):
                 tests += 1
@@ -305,52 +514,67 @@ def ray_any_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 if t > tmin and t < tmax:
                     hit = True
                     break
-            continue
-        _lanes_entry(boxes, ref, width, ox, oy, oz, ix, iy, iz, tmin, tmax, robust, lane_t)
-        # push in reverse lane order: lane 0 (the largest child, for static layouts) is next
-        for step in range(width):
-            lane = width - 1 - step
-            if lane_t[lane] != np.inf:
-                stack_ref[top] = child_ref[ref, lane]
-                top += 1
+            if hit:
+                break
+        if top == 0:
+            break
+        top -= 1
+        node = stack_ref[top]
     counters[0] += visits
     counters[1] += tests
     return hit
 
 
-# --- array wrappers --------------------------------------------------------------------------
+# --- array wrappers: prange over chunks, each traced by a serial kernel ----------------------
+
+@njit(cache=True, error_model="numpy", boundscheck=False)
+def _closest_chunk(bvh, origins, directions, tmin, tmax, start, stop, t_out, prim_out, uv_out,
+                   ng_out, counters):
+    """Closest hits of rays ``start:stop`` (serial), with the unit geometric normal."""
+    vs = bvh.vertices
+    tris = bvh.triangles
+    for i in range(start, stop):
+        t, prim, u, v = ray_closest_hit(
+            bvh, origins[i, 0], origins[i, 1], origins[i, 2],
+            directions[i, 0], directions[i, 1], directions[i, 2], tmin[i], tmax[i], counters)
+        t_out[i] = t
+        prim_out[i] = prim
+        uv_out[i, 0] = u
+        uv_out[i, 1] = v
+        ng_out[i, 0] = ng_out[i, 1] = ng_out[i, 2] = 0.0
+        if prim >= 0:
+            # unit geometric normal cross(v1 - v0, v2 - v0)
+            a, b, c = tris[prim, 0], tris[prim, 1], tris[prim, 2]
+            e1x, e1y, e1z = vs[b, 0] - vs[a, 0], vs[b, 1] - vs[a, 1], vs[b, 2] - vs[a, 2]
+            e2x, e2y, e2z = vs[c, 0] - vs[a, 0], vs[c, 1] - vs[a, 1], vs[c, 2] - vs[a, 2]
+            nx = np.float64(e1y) * e2z - np.float64(e1z) * e2y
+            ny = np.float64(e1z) * e2x - np.float64(e1x) * e2z
+            nz = np.float64(e1x) * e2y - np.float64(e1y) * e2x
+            length = np.sqrt(nx * nx + ny * ny + nz * nz)
+            if length > 0.0:
+                ng_out[i, 0] = nx / length
+                ng_out[i, 1] = ny / length
+                ng_out[i, 2] = nz / length
+
+
+@njit(cache=True, error_model="numpy", boundscheck=False)
+def _any_chunk(bvh, origins, directions, tmin, tmax, start, stop, hit_out, counters):
+    for i in range(start, stop):
+        hit_out[i] = ray_any_hit(
+            bvh, origins[i, 0], origins[i, 1], origins[i, 2],
+            directions[i, 0], directions[i, 1], directions[i, 2], tmin[i], tmax[i], counters)
+
 
 @njit(cache=True, parallel=True)
 def _trace_closest(bvh, origins, directions, tmin, tmax, t_out, prim_out, uv_out, ng_out, counters):
+    # the per-ray loop lives in a separate serial function: inside a parfor body it compiled
+    # to markedly slower code (measured at one thread)
     n = origins.shape[0]
-    vs = bvh.vertices
-    tris = bvh.triangles
     n_chunks = counters.shape[0]
     chunk = (n + n_chunks - 1) // n_chunks
     for c in prange(n_chunks):
-        for i in range(c * chunk, min(n, (c + 1) * chunk)):
-            t, prim, u, v = ray_closest_hit(
-                bvh, np.float64(origins[i, 0]), np.float64(origins[i, 1]), np.float64(origins[i, 2]),
-                np.float64(directions[i, 0]), np.float64(directions[i, 1]), np.float64(directions[i, 2]),
-                tmin[i], tmax[i], counters[c])
-            t_out[i] = t
-            prim_out[i] = prim
-            uv_out[i, 0] = u
-            uv_out[i, 1] = v
-            ng_out[i, 0] = ng_out[i, 1] = ng_out[i, 2] = 0.0
-            if prim >= 0:
-                # unit geometric normal cross(v1 - v0, v2 - v0)
-                a, b, c = tris[prim, 0], tris[prim, 1], tris[prim, 2]
-                e1x, e1y, e1z = vs[b, 0] - vs[a, 0], vs[b, 1] - vs[a, 1], vs[b, 2] - vs[a, 2]
-                e2x, e2y, e2z = vs[c, 0] - vs[a, 0], vs[c, 1] - vs[a, 1], vs[c, 2] - vs[a, 2]
-                nx = np.float64(e1y) * e2z - np.float64(e1z) * e2y
-                ny = np.float64(e1z) * e2x - np.float64(e1x) * e2z
-                nz = np.float64(e1x) * e2y - np.float64(e1y) * e2x
-                length = np.sqrt(nx * nx + ny * ny + nz * nz)
-                if length > 0.0:
-                    ng_out[i, 0] = nx / length
-                    ng_out[i, 1] = ny / length
-                    ng_out[i, 2] = nz / length
+        _closest_chunk(bvh, origins, directions, tmin, tmax, c * chunk, min(n, (c + 1) * chunk),
+                       t_out, prim_out, uv_out, ng_out, counters[c])
 
 
 @njit(cache=True, parallel=True)
@@ -359,11 +583,8 @@ def _trace_any(bvh, origins, directions, tmin, tmax, hit_out, counters):
     n_chunks = counters.shape[0]
     chunk = (n + n_chunks - 1) // n_chunks
     for c in prange(n_chunks):
-        for i in range(c * chunk, min(n, (c + 1) * chunk)):
-            hit_out[i] = ray_any_hit(
-                bvh, np.float64(origins[i, 0]), np.float64(origins[i, 1]), np.float64(origins[i, 2]),
-                np.float64(directions[i, 0]), np.float64(directions[i, 1]), np.float64(directions[i, 2]),
-                tmin[i], tmax[i], counters[c])
+        _any_chunk(bvh, origins, directions, tmin, tmax, c * chunk, min(n, (c + 1) * chunk),
+                   hit_out, counters[c])
 
 
 def _ray_arrays(bvh, origins, directions, tmin, tmax):
