@@ -1,0 +1,112 @@
+"""The README's results table, generated from a run's ``summary.md`` (never typed by hand).
+
+``python -m bvhtune.plots.readme --summary results/summary.md --readme README.md
+[--figure results/figures/fig4.png --figure-out docs/figures/fig4_default.png]`` replaces the block
+between ``<!-- results:begin -->`` and ``<!-- results:end -->`` in the README with the summary's
+comparison table ("Our numbers beside the paper's"), the seven Fig. 4 rows folded into one range per
+objective so that the README stays short, and copies the figure the README shows. Both files are
+written atomically, so an interrupted update leaves the old README in place.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import shutil
+import sys
+from pathlib import Path
+
+from bvhtune.atomic import atomic_path, write_text_atomic
+
+BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+COMPARISON_HEADING = "## Our numbers beside the paper's"
+_FIG4_PREFIX = "Fig. 4 median speedup of the converged configuration over the recommended one, "
+
+
+class SummaryFormatError(ValueError):
+    """The summary does not hold the table this module reads; the message names the file."""
+
+
+def _table_rows(markdown: str, heading: str, source: str) -> list[list[str]]:
+    """The body rows of the first table after ``heading``, as lists of cell texts."""
+    at = markdown.find(heading)
+    if at < 0:
+        raise SummaryFormatError(f"{source}: no section {heading!r}")
+    rows = []
+    for line in markdown[at + len(heading):].lstrip("\n").splitlines():
+        if not line.startswith("|"):
+            break
+        rows.append([cell.strip() for cell in line.strip().strip("|").split("|")])
+    if len(rows) < 3:
+        raise SummaryFormatError(f"{source}: the table under {heading!r} has no rows")
+    return rows[2:]  # header and rule
+
+
+def _fig4_range(values: list[str]) -> str:
+    """'1.27 (render time) / 5.45 (total time)' per scene -> '1.27–1.96 (render time) / ...'."""
+    per_objective: dict[str, list[float]] = {}
+    for text in values:
+        for number, objective in re.findall(r"([0-9.eE+-]+|n/a) \(([^)]+)\)", text):
+            if number != "n/a":
+                per_objective.setdefault(objective, []).append(float(number))
+    return " / ".join(f"{min(v):.3g}–{max(v):.3g} ({objective})" for objective, v in per_objective.items())
+
+
+def results_block(summary_text: str, source: str = "summary.md") -> str:
+    """The markdown that goes between the README's results markers."""
+    rows = _table_rows(summary_text, COMPARISON_HEADING, source)
+    first_line = next((line for line in summary_text.splitlines() if line.startswith("# ")), "")
+    generated = re.search(r"Generated (.+?)\.\s", summary_text)
+    fig4 = [row for row in rows if row[0].startswith(_FIG4_PREFIX)]
+    others = [row for row in rows if not row[0].startswith(_FIG4_PREFIX)]
+    out = ["| result | paper § | paper | ours |", "|---|---|---|---|"]
+    if fig4:
+        scenes = [row[0][len(_FIG4_PREFIX):] for row in fig4]
+        paper = "; ".join(f"{s} {row[2]}" for s, row in zip(scenes, fig4) if s == "sponza")
+        out.append(f"| Fig. 4 median speedup of the converged configuration, range over {len(fig4)} "
+                   f"scenes | {fig4[0][1]} | {paper + ', ' if paper else ''}others 1.02–1.04 "
+                   f"| {_fig4_range([row[3] for row in fig4])} |")
+    out += [f"| {' | '.join(row)} |" for row in others]
+    note = f"*{first_line.lstrip('# ').strip()}"
+    note += f", generated {generated.group(1)}*" if generated else "*"
+    return "\n".join([note, ""] + out)
+
+
+def update_readme(readme: Path, summary: Path) -> str:
+    """Replace the README's results block with the one generated from ``summary``."""
+    text = readme.read_text(encoding="utf-8")
+    if text.count(BEGIN) != 1 or text.count(END) != 1 or text.index(BEGIN) > text.index(END):
+        raise SummaryFormatError(f"{readme}: needs exactly one {BEGIN} ... {END} block")
+    block = results_block(summary.read_text(encoding="utf-8"), source=str(summary))
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    new = f"{head}{BEGIN}\n{block}\n{END}{tail}"
+    write_text_atomic(readme, new)
+    return new
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m bvhtune.plots.readme", description=__doc__.split("\n")[0])
+    parser.add_argument("--summary", type=Path, required=True, help="a run's summary.md")
+    parser.add_argument("--readme", type=Path, default=Path("README.md"))
+    parser.add_argument("--figure", type=Path, help="a figure of the same run to show in the README")
+    parser.add_argument("--figure-out", type=Path, help="where the README expects that figure")
+    args = parser.parse_args(argv)
+    for option, path in (("--summary", args.summary), ("--readme", args.readme), ("--figure", args.figure)):
+        if path is not None and not path.is_file():
+            parser.error(f"{option}: {path} does not exist")
+    if (args.figure is None) != (args.figure_out is None):
+        parser.error("--figure and --figure-out go together")
+    try:
+        update_readme(args.readme, args.summary)
+    except SummaryFormatError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    if args.figure is not None:
+        with atomic_path(args.figure_out) as temporary:
+            shutil.copyfile(args.figure, temporary)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
