@@ -214,6 +214,73 @@ def test_nothing_to_do_after_the_run(workflow):
     assert workflow.planned_jobs() == set()
 
 
+def _copy(workflow: Workflow, root: Path) -> Workflow:
+    """The finished run (clone and working directory, side by side as before, time stamps
+    and Snakemake's records kept) copied below ``root``."""
+    copy = Workflow.__new__(Workflow)
+    copy.clone, copy.workdir = root / "clone", root / "run"
+    shutil.copytree(workflow.clone, copy.clone)
+    shutil.copytree(workflow.workdir, copy.workdir)
+    copy.config = workflow.config
+    copy.results = copy.workdir / copy.config["results"]
+    return copy
+
+
+def test_a_moved_project_is_up_to_date(workflow, tmp_path):
+    """Issue 14, item 8: inputs and params name the repository's files relative to the
+    working directory, so a project copied (or mounted) elsewhere reruns nothing."""
+    moved = _copy(workflow, tmp_path / "somewhere" / "else")
+    assert moved.planned_jobs() == set()
+
+
+# what is deleted, jobs that must be planned, jobs that must not be
+DELETIONS = {
+    "cache and traces": (["cache", "traces"], {"tune_sponza_0", "tune_car_0", "collect_traces",
+                                               "evaluate", "metrics", "fig4", "summary"},
+                         {"cameras", "indicators"}),
+    "one cameras.csv": (["sponza/cameras.csv"], {"cameras", "indicators", "preview", "probe",
+                                                  "tune_sponza_0", "evaluate", "summary"},
+                        {"tune_car_0", "scene_info"}),
+    "evaluation": (["evaluation"], {"evaluate", "metrics", "fig4", "fig5", "tradeoff_frontier",
+                                    "summary"}, {"collect_traces", "tune_car_0"}),
+    "one trace": (["traces/car/total_time/camera_0003.json"],
+                  {"tune_car_0", "collect_traces", "evaluate", "summary"}, {"tune_sponza_0"}),
+    "a trade-off table": (["tradeoffs/repeats_summary.csv"],
+                          {"tradeoff_repeats", "fig_tradeoff_repeats"}, {"evaluate"}),
+}
+
+
+@pytest.mark.parametrize("what", DELETIONS)
+def test_a_deleted_intermediate_is_rebuilt_with_what_depends_on_it(workflow, tmp_path, what):
+    """Issue 14, item 1: Snakemake does not rebuild a missing intermediate while what was
+    made from it is present, unless a target asks for it; `all` asks for every result."""
+    paths, planned, untouched = DELETIONS[what]
+    copy = _copy(workflow, tmp_path)
+    for relative in paths:
+        path = copy.results / relative
+        assert path.exists(), path
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
+    jobs = copy.planned_jobs()
+    assert planned <= jobs, planned - jobs
+    assert not untouched & jobs, untouched & jobs
+
+
+def test_results_are_readable_as_the_umask_allows(workflow):
+    """Issue 14, item 7: traces, tables, figures, summary.md and config.yaml get the mode
+    open() gives (0666 minus the umask), not mkstemp's 0600."""
+    import os
+    import stat
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    checked = 0
+    for path in workflow.results.rglob("*"):
+        if path.is_file() and "logs" not in path.parts and "benchmarks" not in path.parts:
+            assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask, path
+            checked += 1
+    assert checked > 50
+
+
 def test_deleting_a_figure_reruns_only_that_figure(workflow):
     (workflow.results / "figures" / "fig4.pdf").unlink()
     assert workflow.planned_jobs() == {"fig4", "all"}
