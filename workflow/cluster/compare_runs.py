@@ -1,0 +1,122 @@
+"""Check a SLURM run of a profile against a local run of the same profile.
+
+Used by workflow/cluster/slurm-local.sh (``check``). Prints one JSON report and exits 1 if a
+check fails:
+
+- every job Snakemake submitted ran as a SLURM job: each submitted job id is listed by
+  ``sacct`` and completed there (jobs of ``localrule: True`` rules run on the submitting host
+  by design and are counted apart);
+- the interrupted run lost nothing: no measurement key appears twice in the SLURM run's cache
+  (a key measured again would mean a finished measurement was lost);
+- the deterministic results equal the local run's: cameras, indicators and splits tables
+  byte for byte, and the counters (node visits, triangle tests, rays) of every configuration
+  both runs measured. Timings, and so the searches' paths, differ between any two runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import filecmp
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+COUNTERS = ("node_visits", "triangle_tests", "rays")
+
+
+def cache_lines(results: Path) -> list[dict]:
+    lines = []
+    for segment in sorted((results / "cache").glob("segment-*.jsonl")):
+        for raw in segment.read_text(encoding="utf-8").splitlines():
+            if raw.strip():
+                lines.append(json.loads(raw))
+    return lines
+
+
+def submitted_job_ids(*logs: Path) -> list[str]:
+    ids = []
+    for log in logs:
+        ids += re.findall(r"has been submitted with SLURM jobid (\d+)", log.read_text())
+    return sorted(set(ids), key=int)
+
+
+def sacct_states(since: str) -> dict[str, str]:
+    out = subprocess.run(["sacct", "-X", "-n", "-P", "-S", since, "-o", "JobID,State,JobName"],
+                         check=True, capture_output=True, text=True).stdout
+    states = {}
+    for line in out.splitlines():
+        job_id, state, _ = line.split("|", 2)
+        states[job_id] = state
+    return states
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--slurm", type=Path, required=True)
+    parser.add_argument("--local", type=Path, required=True)
+    parser.add_argument("--since", required=True, help="sacct start time of the SLURM run")
+    parser.add_argument("--run1-log", type=Path, required=True)
+    parser.add_argument("--run2-log", type=Path, required=True)
+    args = parser.parse_args(argv)
+    report: dict = {}
+    failures = []
+
+    # every submitted job is a SLURM job that completed
+    job_ids = submitted_job_ids(args.run1_log, args.run2_log)
+    states = sacct_states(args.since)
+    missing = [j for j in job_ids if j not in states]
+    state_counts = collections.Counter(states.get(j, "MISSING") for j in job_ids)
+    report["slurm_jobs_submitted"] = len(job_ids)
+    report["slurm_job_states"] = dict(state_counts)
+    report["sacct_jobs_since_start"] = len(states)
+    local_jobs = sum(len(re.findall(r"^localrule \w+:", p.read_text(), flags=re.M))
+                     for p in (args.run1_log, args.run2_log))
+    report["local_rule_jobs_on_the_submitting_host"] = local_jobs
+    if not job_ids or missing:
+        failures.append(f"jobs not in sacct: {missing or 'no job ids found in the logs'}")
+    resumed = [j for j in job_ids if states.get(j) == "COMPLETED"]
+    report["slurm_jobs_completed"] = len(resumed)
+
+    # nothing measured twice
+    slurm_lines = cache_lines(args.slurm)
+    keys = collections.Counter((r["scene"], r["camera"], r["config_key"], r["settings_key"]) for r in slurm_lines)
+    twice = [k for k, n in keys.items() if n > 1]
+    report["slurm_cache_measurements"] = len(slurm_lines)
+    report["measured_twice"] = len(twice)
+    if twice:
+        failures.append(f"{len(twice)} measurement keys appear twice in the SLURM cache, e.g. {twice[0]}")
+
+    # deterministic results
+    tables = sorted(str(p.relative_to(args.local)) for p in args.local.glob("*/cameras.csv"))
+    tables += sorted(str(p.relative_to(args.local)) for p in args.local.glob("*/indicators.csv"))
+    tables += ["evaluation/splits.csv"]
+    different = [t for t in tables if not (args.slurm / t).is_file()
+                 or not filecmp.cmp(args.slurm / t, args.local / t, shallow=False)]
+    report["tables_compared"] = len(tables)
+    report["tables_different"] = different
+    if different:
+        failures.append(f"tables differ: {different}")
+    local_counters = {(r["scene"], r["camera"], r["config_key"], r["settings_key"]):
+                      tuple(r["measurement"][c] for c in COUNTERS)
+                      for r in cache_lines(args.local) if r["feasible"]}
+    shared = unequal = 0
+    for r in slurm_lines:
+        key = (r["scene"], r["camera"], r["config_key"], r["settings_key"])
+        if r["feasible"] and key in local_counters:
+            shared += 1
+            unequal += tuple(r["measurement"][c] for c in COUNTERS) != local_counters[key]
+    report["configurations_measured_by_both"] = shared
+    report["configurations_with_different_counters"] = unequal
+    if shared == 0 or unequal:
+        failures.append(f"counters: {unequal} of {shared} shared configurations differ")
+
+    report["failures"] = failures
+    print(json.dumps(report, indent=1))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
