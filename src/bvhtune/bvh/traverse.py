@@ -60,7 +60,8 @@ from numba.extending import intrinsic
 from .flat import NODE_ROWS, REF_ROW, FlatBVH
 from .pointers import stack_buffer_int32
 
-__all__ = ["ray_closest_hit", "ray_any_hit", "trace_closest", "trace_any", "STACK_SIZE"]
+__all__ = ["ray_closest_hit", "ray_any_hit", "bvh_view", "ray_closest_hit_view", "ray_any_hit_view",
+           "trace_closest", "trace_any", "STACK_SIZE"]
 
 #: traversal stack entries: depth 64 with up to 7 siblings pushed per level, plus the root
 STACK_SIZE = 7 * 64 + 8
@@ -101,10 +102,57 @@ def _stack_buffer_float32(typingctx, count):
 
 
 @intrinsic
+def _data_pointer(typingctx, array):
+    """Pointer to a C-contiguous array's first element, with no reference taken.
+
+    The per-ray kernels read the BVH through such pointers: binding an array to a variable
+    costs numba an atomic reference increment and decrement, which per ray (a dozen arrays)
+    took a third of the traversal time.  The caller keeps the arrays alive.
+    """
+    if not (isinstance(array, types.Array) and array.layout == "C"):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return context.make_array(signature.args[0])(context, builder, args[0]).data
+
+    return types.CPointer(array.dtype)(array), codegen
+
+
+def _node_width(record):
+    bounds = record.typeof("bounds")
+    if bounds.dtype != types.float32 or len(bounds.shape) != 2 or bounds.shape[0] != 6:
+        return None
+    return bounds.shape[1]
+
+
+@intrinsic
+def _child(typingctx, nodes, node, lane):
+    """Child reference ``lane`` of node record ``node`` (int32)."""
+    if not (isinstance(nodes, types.CPointer) and isinstance(nodes.dtype, types.Record)
+            and isinstance(node, types.Integer) and isinstance(lane, types.Integer)):
+        return None
+    width = _node_width(nodes.dtype)
+    if width is None:
+        return None
+
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
+        words = builder.bitcast(args[0], ir.IntType(32).as_pointer())
+        at = builder.add(
+            builder.mul(context.cast(builder, args[1], signature.args[1], types.int64),
+                        ir.Constant(i64, NODE_ROWS * width)),
+            builder.add(ir.Constant(i64, REF_ROW * width),
+                        context.cast(builder, args[2], signature.args[2], types.int64)))
+        return builder.load(builder.gep(words, [at]))
+
+    return types.int32(nodes, node, lane), codegen
+
+
+@intrinsic
 def _box_hits(typingctx, nodes, node, rows, ray, tnear, tfar, dist):
     """Slab test of the W child boxes of one node record, as vector code.
 
-    ``nodes`` is the array of node records (float32 (NODE_ROWS, W) each), ``rows`` the 6 rows
+    ``nodes`` points to the node records (float32 (NODE_ROWS, W) each), ``rows`` the 6 rows
     (near x, y, z; far x, y, z) picked once per ray from the direction's signs, ``ray`` the
     9 float32 constants of ``_ray_constants`` (1/d, then the near and far offsets), and
     ``[tnear, tfar]`` the query interval.  Emits 6 FMAs, min/max and one compare over a
@@ -112,23 +160,21 @@ def _box_hits(typingctx, nodes, node, rows, ray, tnear, tfar, dist):
     lanes as a bit mask.  Written out because numba's loop auto-vectorisation falls back to
     scalar code at some widths.
     """
-    if not (isinstance(nodes, types.Array) and isinstance(nodes.dtype, types.Record)
-            and nodes.ndim == 1 and isinstance(node, types.Integer)
+    if not (isinstance(nodes, types.CPointer) and isinstance(nodes.dtype, types.Record)
+            and isinstance(node, types.Integer)
             and isinstance(rows, types.UniTuple) and rows.count == 6
             and isinstance(ray, types.UniTuple) and ray.count == 9 and ray.dtype == types.float32
             and tnear == types.float32 and tfar == types.float32
             and isinstance(dist, types.CPointer) and dist.dtype == types.float32):
         return None
-    bounds = nodes.dtype.typeof("bounds")
-    if bounds.dtype != types.float32 or len(bounds.shape) != 2 or bounds.shape[0] != 6:
+    width = _node_width(nodes.dtype)
+    if width is None:
         return None
-    width = bounds.shape[1]
     sig = types.int64(nodes, node, rows, ray, tnear, tfar, dist)
 
     def codegen(context, builder, signature, args):
         nodes_v, node_v, rows_v, ray_v, tnear_v, tfar_v, dist_v = args
-        data = builder.bitcast(context.make_array(signature.args[0])(context, builder, nodes_v).data,
-                               ir.FloatType().as_pointer())
+        data = builder.bitcast(nodes_v, ir.FloatType().as_pointer())
         i32, i64 = ir.IntType(32), ir.IntType(64)
         vec = ir.VectorType(ir.FloatType(), width)
         broadcast = ir.Constant(ir.VectorType(i32, width), [0] * width)
@@ -185,7 +231,8 @@ def _float32_up(x):
     """
     y = np.float32(x)
     if y < x:
-        y = np.nextafter(y, np.float32(np.inf))
+        # at least one float32 step up (two at most): conservative is all that matters
+        y = y + (abs(y) * np.float32(2.0**-22) + np.float32(1e-45))
     return min(y, _FLT_MAX)
 
 
@@ -194,12 +241,12 @@ def _float32_down(x):
     """The largest float32 <= x."""
     y = np.float32(x)
     if y > x:
-        y = np.nextafter(y, np.float32(-np.inf))
+        y = y - (abs(y) * np.float32(2.0**-22) + np.float32(1e-45))
     return y
 
 
 @njit(cache=True, inline="always")
-def _ray_constants(bound, ox, oy, oz, dx, dy, dz):
+def _ray_constants(bound_x, bound_y, bound_z, ox, oy, oz, dx, dy, dz):
     """Record rows and float32 constants of the conservative box test for one ray.
 
     Per axis, the box test computes ``t = fma(b, f32(1/d), c)`` with ``c = -(o/d)`` rounded
@@ -210,9 +257,9 @@ def _ray_constants(bound, ox, oy, oz, dx, dy, dz):
     never later, the computed exit never earlier than the exact one.
     """
     ix, iy, iz = _safe_inverse(dx), _safe_inverse(dy), _safe_inverse(dz)
-    ex = _BOX_ERROR * abs(ix) * (bound[0] + abs(ox))
-    ey = _BOX_ERROR * abs(iy) * (bound[1] + abs(oy))
-    ez = _BOX_ERROR * abs(iz) * (bound[2] + abs(oz))
+    ex = _BOX_ERROR * abs(ix) * (bound_x + abs(ox))
+    ey = _BOX_ERROR * abs(iy) * (bound_y + abs(oy))
+    ez = _BOX_ERROR * abs(iz) * (bound_z + abs(oz))
     ray = (np.float32(ix), np.float32(iy), np.float32(iz),
            np.float32(-(ox * ix + ex)), np.float32(-(oy * iy + ey)), np.float32(-(oz * iz + ez)),
            np.float32(-(ox * ix - ex)), np.float32(-(oy * iy - ey)), np.float32(-(oz * iz - ez)))
@@ -228,14 +275,19 @@ def _ray_constants(bound, ox, oy, oz, dx, dy, dz):
 
 @njit(cache=True, inline="always")
 def _triangle_vertices(compact, prim_ref, leaf_triangles, tris, vs, ref):
-    """The 9 coordinates of the triangle of a leaf reference (precomputed or gathered)."""
+    """The 9 coordinates of the triangle of a leaf reference (precomputed or gathered).
+
+    The arrays are data pointers (see ``_view``): ``leaf_triangles`` 9 floats per reference,
+    ``tris`` 3 indices per triangle, ``vs`` 3 floats per vertex.
+    """
     if compact:
-        t = prim_ref[ref]
-        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-        return (vs[a, 0], vs[a, 1], vs[a, 2], vs[b, 0], vs[b, 1], vs[b, 2], vs[c, 0], vs[c, 1], vs[c, 2])
+        t = 3 * np.int64(prim_ref[ref])
+        a, b, c = 3 * np.int64(tris[t]), 3 * np.int64(tris[t + 1]), 3 * np.int64(tris[t + 2])
+        return (vs[a], vs[a + 1], vs[a + 2], vs[b], vs[b + 1], vs[b + 2], vs[c], vs[c + 1],
+                vs[c + 2])
     r = leaf_triangles
-    return (r[ref, 0], r[ref, 1], r[ref, 2], r[ref, 3], r[ref, 4], r[ref, 5], r[ref, 6], r[ref, 7],
-            r[ref, 8])
+    k = 9 * np.int64(ref)
+    return (r[k], r[k + 1], r[k + 2], r[k + 3], r[k + 4], r[k + 5], r[k + 6], r[k + 7], r[k + 8])
 
 
 @njit(cache=True, inline="always")
@@ -327,28 +379,29 @@ def _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, ref,
 
 # --- single-ray kernels ----------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy", boundscheck=False)
-def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
-    """Closest intersection of one ray with the BVH's triangles in (tmin, tmax).
+@njit(cache=True, inline="always")
+def _view(bvh):
+    """The BVH as the kernels read it: data pointers and scalars, no array references.
 
-    Returns ``(t, prim, u, v)`` with ``prim = -1`` on a miss; ``u, v`` are the barycentric
-    weights of the triangle's second and third vertex (Embree's convention).  Counts every
-    node visited (the root box, then each inner node and leaf entered) in ``counters[0]`` and
-    every ray/triangle test in ``counters[1]``.
+    Valid while ``bvh`` is alive (the caller holds it).
     """
-    rows, ray = _ray_constants(bvh.coord_bound, ox, oy, oz, dx, dy, dz)
-    kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz)
-    # Hoist the arrays out of the tuple once per ray (no reference counting in the loop)
-    robust = bvh.robust
-    compact = bvh.compact
-    nodes = bvh.nodes
-    node_refs = bvh.node_refs
-    leaf_offset = bvh.leaf_offset
-    leaf_count = bvh.leaf_count
-    prim_ref = bvh.prim_ref
-    leaf_triangles = bvh.leaf_triangles
-    tris = bvh.triangles
-    vs = bvh.vertices
+    return (_data_pointer(bvh.nodes), _data_pointer(bvh.root_node), bvh.root,
+            bvh.coord_bound[0], bvh.coord_bound[1], bvh.coord_bound[2],
+            _data_pointer(bvh.leaf_offset), _data_pointer(bvh.leaf_count),
+            _data_pointer(bvh.prim_ref), _data_pointer(bvh.leaf_triangles),
+            _data_pointer(bvh.triangles), _data_pointer(bvh.vertices), bvh.robust, bvh.compact)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+    """Closest hit of one ray on a ``_view`` of the BVH; see :func:`ray_closest_hit`.
+
+    ``counters`` is a pointer to the two int64 counters.
+    """
+    (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref,
+     leaf_triangles, tris, vs, robust, compact) = view
+    rows, ray = _ray_constants(bound_x, bound_y, bound_z, ox, oy, oz, dx, dy, dz)
+    kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz) if robust else (0, 1, 2, 0.0, 0.0, 1.0)
     best_t = tmax
     best_prim = _NO_HIT
     best_u = 0.0
@@ -360,12 +413,12 @@ def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     dist = carray(dist_p, 8)
     stack_ref = carray(stack_buffer_int32(STACK_SIZE), STACK_SIZE)
     stack_t = carray(_stack_buffer_float32(STACK_SIZE), STACK_SIZE)
-    if (_box_hits(bvh.root_node, 0, rows, ray, near32, far32, dist_p) & 1) == 0:
+    if (_box_hits(root_node, 0, rows, ray, near32, far32, dist_p) & 1) == 0:
         counters[0] += 1
         return np.inf, _NO_HIT, 0.0, 0.0
     visits = 1  # the root box
     tests = 0
-    node = bvh.root
+    node = root
     top = 0
     while True:
         visits += 1
@@ -375,14 +428,14 @@ def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 # one child hit: descend without touching the stack
                 lane0 = _cttz(mask)
                 mask &= mask - 1
-                child0 = node_refs[node, REF_ROW, lane0]
+                child0 = _child(nodes, node, lane0)
                 if mask == 0:
                     node = child0
                     continue
                 # two: push the far one, descend into the near one
                 lane1 = _cttz(mask)
                 mask &= mask - 1
-                child1 = node_refs[node, REF_ROW, lane1]
+                child1 = _child(nodes, node, lane1)
                 d0 = dist[lane0]
                 d1 = dist[lane1]
                 if mask == 0:
@@ -401,7 +454,6 @@ def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 stack_ref[top] = child0
                 stack_t[top] = d0
                 top += 1
-                lane = lane1
                 te = d1
                 child = child1
                 while True:
@@ -418,7 +470,7 @@ def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                     lane = _cttz(mask)
                     mask &= mask - 1
                     te = dist[lane]
-                    child = node_refs[node, REF_ROW, lane]
+                    child = _child(nodes, node, lane)
                 top -= 1
                 node = stack_ref[top]
                 continue
@@ -452,33 +504,21 @@ def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     return best_t, best_prim, best_u, best_v
 
 
-@njit(cache=True, error_model="numpy", boundscheck=False)
-def ray_any_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
-    """True if any triangle intersects the ray in (tmin, tmax) (shadow rays).
-
-    Children are taken in lane order (for static layouts lane 0 holds the largest child):
-    the first hit lane is descended into, the others are pushed.
-    """
-    rows, ray = _ray_constants(bvh.coord_bound, ox, oy, oz, dx, dy, dz)
-    kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz)
-    robust = bvh.robust
-    compact = bvh.compact
-    nodes = bvh.nodes
-    node_refs = bvh.node_refs
-    leaf_offset = bvh.leaf_offset
-    leaf_count = bvh.leaf_count
-    prim_ref = bvh.prim_ref
-    leaf_triangles = bvh.leaf_triangles
-    tris = bvh.triangles
-    vs = bvh.vertices
+@njit(cache=True, inline="always", error_model="numpy")
+def _any_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+    """Occlusion of one ray on a ``_view`` of the BVH; see :func:`ray_any_hit`."""
+    (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref,
+     leaf_triangles, tris, vs, robust, compact) = view
+    rows, ray = _ray_constants(bound_x, bound_y, bound_z, ox, oy, oz, dx, dy, dz)
+    kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz) if robust else (0, 1, 2, 0.0, 0.0, 1.0)
     near32 = _float32_down(tmin)
     far32 = _float32_up(tmax)
     dist_p = _stack_buffer_float32(8)
     stack_ref = carray(stack_buffer_int32(STACK_SIZE), STACK_SIZE)
     counters[0] += 1
-    if (_box_hits(bvh.root_node, 0, rows, ray, near32, far32, dist_p) & 1) == 0:
+    if (_box_hits(root_node, 0, rows, ray, near32, far32, dist_p) & 1) == 0:
         return False
-    node = bvh.root
+    node = root
     top = 0
     visits = 0
     tests = 0
@@ -495,14 +535,14 @@ def ray_any_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 while mask != 0:
                     lane = _cttz(mask)
                     mask &= mask - 1
-                    stack_ref[top] = node_refs[node, REF_ROW, lane]
+                    stack_ref[top] = _child(nodes, node, lane)
                     top += 1
                 i, j = pushed, top - 1
                 while i < j:
                     stack_ref[i], stack_ref[j] = stack_ref[j], stack_ref[i]
                     i += 1
                     j -= 1
-                node = node_refs[node, REF_ROW, lane0]
+                node = _child(nodes, node, lane0)
                 continue
         else:
             leaf = -1 - node
@@ -525,18 +565,65 @@ def ray_any_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     return hit
 
 
+@njit(cache=True, error_model="numpy")
+def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+    """Closest intersection of one ray with the BVH's triangles in (tmin, tmax).
+
+    Returns ``(t, prim, u, v)`` with ``prim = -1`` on a miss; ``u, v`` are the barycentric
+    weights of the triangle's second and third vertex (Embree's convention).  Counts every
+    node visited (the root box, then each inner node and leaf entered) in ``counters[0]`` and
+    every ray/triangle test in ``counters[1]``.  Kernels tracing many rays should take
+    ``view = bvh_view(bvh)`` once and call :func:`ray_closest_hit_view` per ray.
+    """
+    return _closest_hit(_view(bvh), ox, oy, oz, dx, dy, dz, tmin, tmax,
+                        _data_pointer(counters))
+
+
+@njit(cache=True, error_model="numpy")
+def ray_any_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+    """True if any triangle intersects the ray in (tmin, tmax) (shadow rays).
+
+    Children are taken in lane order (for static layouts lane 0 holds the largest child):
+    the first hit lane is descended into, the others are pushed.
+    """
+    return _any_hit(_view(bvh), ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
+
+
+@njit(cache=True)
+def bvh_view(bvh):
+    """Data pointers and scalars of ``bvh`` for :func:`ray_closest_hit_view` and
+    :func:`ray_any_hit_view`: taking it once per tile or chunk, rather than reading the
+    FlatBVH per ray, saves the reference counting of a dozen arrays per ray.  Valid while
+    ``bvh`` is alive."""
+    return _view(bvh)
+
+
+@njit(cache=True, error_model="numpy")
+def ray_closest_hit_view(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+    """:func:`ray_closest_hit` on a :func:`bvh_view`."""
+    return _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
+
+
+@njit(cache=True, error_model="numpy")
+def ray_any_hit_view(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+    """:func:`ray_any_hit` on a :func:`bvh_view`."""
+    return _any_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
+
+
 # --- array wrappers: prange over chunks, each traced by a serial kernel ----------------------
 
-@njit(cache=True, error_model="numpy", boundscheck=False)
+@njit(cache=True, error_model="numpy")
 def _closest_chunk(bvh, origins, directions, tmin, tmax, start, stop, t_out, prim_out, uv_out,
                    ng_out, counters):
     """Closest hits of rays ``start:stop`` (serial), with the unit geometric normal."""
+    view = _view(bvh)
+    count = _data_pointer(counters)
     vs = bvh.vertices
     tris = bvh.triangles
     for i in range(start, stop):
-        t, prim, u, v = ray_closest_hit(
-            bvh, origins[i, 0], origins[i, 1], origins[i, 2],
-            directions[i, 0], directions[i, 1], directions[i, 2], tmin[i], tmax[i], counters)
+        t, prim, u, v = _closest_hit(
+            view, origins[i, 0], origins[i, 1], origins[i, 2],
+            directions[i, 0], directions[i, 1], directions[i, 2], tmin[i], tmax[i], count)
         t_out[i] = t
         prim_out[i] = prim
         uv_out[i, 0] = u
@@ -557,12 +644,14 @@ def _closest_chunk(bvh, origins, directions, tmin, tmax, start, stop, t_out, pri
                 ng_out[i, 2] = nz / length
 
 
-@njit(cache=True, error_model="numpy", boundscheck=False)
+@njit(cache=True, error_model="numpy")
 def _any_chunk(bvh, origins, directions, tmin, tmax, start, stop, hit_out, counters):
+    view = _view(bvh)
+    count = _data_pointer(counters)
     for i in range(start, stop):
-        hit_out[i] = ray_any_hit(
-            bvh, origins[i, 0], origins[i, 1], origins[i, 2],
-            directions[i, 0], directions[i, 1], directions[i, 2], tmin[i], tmax[i], counters)
+        hit_out[i] = _any_hit(
+            view, origins[i, 0], origins[i, 1], origins[i, 2],
+            directions[i, 0], directions[i, 1], directions[i, 2], tmin[i], tmax[i], count)
 
 
 @njit(cache=True, parallel=True)
