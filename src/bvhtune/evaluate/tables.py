@@ -11,6 +11,7 @@ import os
 from pathlib import Path
 from typing import Iterable
 
+import numpy as np
 import pandas as pd
 
 from bvhtune.atomic import write_csv_atomic
@@ -36,6 +37,32 @@ METRIC_TABLES = ("converged_speedups.csv", "converged_summary.csv", "predictor_m
                  "summary.csv", "model_summary.csv")
 
 
+#: measured columns that every feasible row has as a finite number (an infeasible row,
+#: a configuration Embree refused, has none)
+MEASURED_COLUMNS = ("build_s", "render_s", "node_visits", "triangle_tests", "rays", "value")
+
+
+def _check_measured(table: pd.DataFrame, path: Path) -> None:
+    """A feasible row without a finite measurement would silently change every mean and
+    ratio computed from the table: an error naming the file, line, camera and column."""
+    feasible = table["feasible"].to_numpy(bool)
+    for column in MEASURED_COLUMNS:
+        if column not in table.columns:
+            continue
+        values = pd.to_numeric(table[column], errors="coerce").to_numpy(float)
+        bad = np.flatnonzero(feasible & ~np.isfinite(values))
+        if len(bad):
+            row = table.iloc[bad[0]]
+            where = ", ".join(f"{k} {row[k]}" for k in ("scene", "camera", "objective",
+                                                       "predictor", "split")
+                              if k in table.columns)
+            raise ValueError(
+                f"{path}, line {bad[0] + 2} ({where}): a feasible row with {column} "
+                f"{table[column].iloc[bad[0]]}; every feasible row needs a finite "
+                f"measurement ({len(bad)} such row(s))"
+            )
+
+
 def write_table(table: pd.DataFrame, path: str | os.PathLike) -> Path:
     """Write ``table`` as CSV atomically (temp file in the same directory + os.replace)."""
     return write_csv_atomic(table, path)
@@ -56,6 +83,7 @@ def read_table(path: str | os.PathLike, columns: Iterable[str] = ()) -> pd.DataF
     if "feasible" in table.columns:
         if table["feasible"].dtype != bool:
             raise ValueError(f"{path}: column feasible must hold True/False")
+        _check_measured(table, path)
     if "scene" in table.columns:
         table["scene"] = table["scene"].astype(str)
     return table

@@ -18,9 +18,21 @@ Each writer (process, snakemake job) appends only to its own segment, created on
 first measurement, and readers load all segments, so concurrent jobs never modify each
 other's files.  Every line is written with one ``write`` and flushed, so a killed writer
 leaves at most one incomplete last line; that line is skipped with a warning naming the
-file (the measurement is simply redone).  Any other unreadable line, or a line of another
-schema version, is an error naming the file and line.  When two segments hold the same
-key, the first segment in name order wins, so reading is deterministic.
+file (the measurement is simply redone), and the segment is repaired (cut back to its last
+complete line) so the warning is not repeated on every later read.  A writer holds an
+exclusive ``flock`` on its segment while it is open, and a reader repairs only a segment
+it can lock, never one a live writer is still appending to.
+
+Every line ends with a checksum of the rest of it::
+
+    {"schema_version":2,...,"error":null,"checksum":"<16 hex digits>"}
+
+the first 16 hex digits of the SHA-256 of the line's UTF-8 text with the checksum field
+left out (``...,"error":null}``).  A line that is not UTF-8, not JSON, of another schema
+version, or whose checksum does not match (e.g. digits altered by hand or by a disk) is an
+error naming the file and line.  Lines of schema version 1 (written before the checksums)
+are still read, unverified, with one warning per segment naming it.  When two segments
+hold the same key, the first segment in name order wins, so reading is deterministic.
 
 **Trace files** (:func:`write_trace`, :func:`read_trace`) hold one search for one camera
 and objective (the rows of the tidy trace table, docs/ARCHITECTURE.md, plus what the table
@@ -38,6 +50,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import socket
 import uuid
 import warnings
@@ -66,8 +79,12 @@ __all__ = [
 
 #: Version of the trace-file layout (bump on any incompatible change).
 SCHEMA_VERSION = 1
-#: Version of a cache-segment line.
-CACHE_SCHEMA_VERSION = 1
+#: Version of a cache-segment line (2: with a checksum).
+CACHE_SCHEMA_VERSION = 2
+#: The version before the checksums; still read (unverified, with a warning).
+LEGACY_CACHE_SCHEMA_VERSION = 1
+#: The checksum field that ends every line of :data:`CACHE_SCHEMA_VERSION`.
+_CHECKSUM_TAIL = re.compile(r',"checksum":"([0-9a-f]{16})"\}$')
 #: The ``kind`` field of a trace file.
 TRACE_KIND = "bvhtune-trace"
 
@@ -154,6 +171,31 @@ class CachedResult(NamedTuple):
     error: str | None
 
 
+def _checksum(body: str) -> str:
+    """The checksum of a cache line's text without its checksum field."""
+    return hashlib.sha256(body.encode("utf-8")).hexdigest()[:16]
+
+
+def _line_with_checksum(record: Mapping[str, Any]) -> str:
+    """One cache line (with its newline): ``record`` as compact JSON, checksum last."""
+    body = json.dumps(record, separators=(",", ":"), allow_nan=False)
+    return f'{body[:-1]},"checksum":"{_checksum(body)}"}}\n'
+
+
+def _lock(fh, blocking: bool) -> bool:
+    """An exclusive flock on an open file (True when held; False: someone else holds it,
+    or the platform has no flock, in which case nobody repairs segments)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        return False
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | (0 if blocking else fcntl.LOCK_NB))
+    except OSError:
+        return False
+    return True
+
+
 def _measurement_fields(measurement: Any) -> dict[str, Any]:
     """The stored fields of a ``Measurement`` (or of a mapping with the same keys)."""
     get = measurement.get if isinstance(measurement, Mapping) else lambda n: getattr(measurement, n)
@@ -216,35 +258,85 @@ class MeasurementStore:
         return new
 
     def _load_segment(self, path: Path) -> None:
-        with open(path, "r", encoding="utf-8") as fh:
-            text = fh.read()
-        lines = text.split("\n")
-        # text ends with "\n" when the last write completed: the final piece is then empty
+        data = path.read_bytes()
+        lines = data.split(b"\n")
+        # data ends with "\n" when the last write completed: the final piece is then empty
         complete, tail = lines[:-1], lines[-1]
         if tail:
+            repaired = self._repair_torn_tail(path, len(data) - len(tail))
             warnings.warn(
                 f"{path}: the last line is incomplete (an interrupted writer); it is "
-                f"ignored and that measurement will be taken again",
+                f"ignored and that measurement will be taken again"
+                + ("; the segment was cut back to its complete lines" if repaired else ""),
                 RuntimeWarning, stacklevel=3,
             )
-        for number, line in enumerate(complete, start=1):
+        legacy = 0
+        for number, raw in enumerate(complete, start=1):
+            where = f"{path}, line {number}"
+            try:
+                line = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise StoreError(
+                    f"{where}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at column "
+                    f"{exc.start + 1}); the segment is damaged: delete it (its measurements "
+                    f"will be taken again)"
+                ) from None
             if not line.strip():
                 continue
             try:
                 record = json.loads(line)
             except json.JSONDecodeError as exc:
-                raise StoreError(f"{path}, line {number}: not a JSON object ({exc.msg})") from None
-            self._add_record(record, f"{path}, line {number}")
+                raise StoreError(f"{where}: not a JSON object ({exc.msg})") from None
+            legacy += self._add_record(record, where, line)
+        if legacy:
+            warnings.warn(
+                f"{path}: {legacy} line(s) of cache schema_version "
+                f"{LEGACY_CACHE_SCHEMA_VERSION}, written before cache lines had checksums; "
+                f"they are used unverified (delete the segment to measure them again)",
+                RuntimeWarning, stacklevel=3,
+            )
 
-    def _add_record(self, record: Any, where: str) -> None:
+    def _repair_torn_tail(self, path: Path, keep: int) -> bool:
+        """Cut a segment back to its first ``keep`` bytes (its complete lines), if no
+        live writer holds it; True when repaired."""
+        try:
+            with open(path, "r+b") as fh:
+                if not _lock(fh, blocking=False):
+                    return False  # a live writer: its line may still be being written
+                data = fh.read()
+                # re-read under the lock: only ever cut an incomplete last line
+                if len(data) < keep or data[keep - 1:keep] not in (b"\n", b""):
+                    return False
+                if b"\n" in data[keep:]:
+                    return False
+                fh.truncate(keep)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError:
+            return False  # e.g. a read-only cache: warn only
+        return True
+
+    def _add_record(self, record: Any, where: str, line: str) -> int:
+        """Add one parsed line; returns 1 for an unverified legacy line, else 0."""
         if not isinstance(record, dict):
             raise StoreError(f"{where}: a cache record must be a JSON object")
         version = record.get("schema_version")
-        if version != CACHE_SCHEMA_VERSION:
+        if version not in (CACHE_SCHEMA_VERSION, LEGACY_CACHE_SCHEMA_VERSION):
             raise StoreError(
                 f"{where}: cache schema_version {version!r}, this bvhtune reads "
-                f"{CACHE_SCHEMA_VERSION}; use a fresh cache directory"
+                f"{CACHE_SCHEMA_VERSION} (and {LEGACY_CACHE_SCHEMA_VERSION}); use a fresh "
+                f"cache directory"
             )
+        if version == CACHE_SCHEMA_VERSION:
+            match = _CHECKSUM_TAIL.search(line.rstrip("\r"))
+            if match is None:
+                raise StoreError(f"{where}: the line does not end with its checksum field")
+            body = line[:match.start()] + "}"
+            if _checksum(body) != match.group(1):
+                raise StoreError(
+                    f"{where}: checksum mismatch (the line was altered after it was "
+                    f"written); delete the segment to measure its configurations again"
+                )
         try:
             key = (record["scene"], int(record["camera"]), record["config_key"], record["settings_key"])
             feasible = bool(record["feasible"])
@@ -255,6 +347,7 @@ class MeasurementStore:
         except (KeyError, TypeError, ValueError) as exc:
             raise StoreError(f"{where}: cache record is missing or has a bad field ({exc})") from None
         self._entries.setdefault(key, result)
+        return int(version == LEGACY_CACHE_SCHEMA_VERSION)
 
     def __len__(self) -> int:
         return len(self._entries)
@@ -293,10 +386,12 @@ class MeasurementStore:
                 "measurement": result.measurement,
                 "error": result.error,
             }
-            line = json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n"
+            line = _line_with_checksum(record)
             if self._segment is None:
-                # "x": never append to a segment some other writer owns
+                # "x": never append to a segment some other writer owns; the lock tells
+                # readers that this segment has a live writer (they never repair it)
                 self._segment = open(self.segment_path, "x", encoding="utf-8")
+                _lock(self._segment, blocking=True)
             self._segment.write(line)
             self._segment.flush()
         return result
@@ -363,7 +458,8 @@ def read_trace(path: str | os.PathLike) -> dict[str, Any]:
     except json.JSONDecodeError as exc:
         raise TraceFileError(
             f"{path}: truncated or malformed trace file ({exc.msg} at line {exc.lineno}); "
-            f"delete it to measure that camera again"
+            f"delete it and run again to search that camera again (what the measurement "
+            f"cache holds is replayed, not measured again)"
         ) from None
     if not isinstance(document, dict) or document.get("kind") != TRACE_KIND:
         raise TraceFileError(f"{path}: not a bvhtune trace file (kind must be {TRACE_KIND!r})")
@@ -376,6 +472,18 @@ def read_trace(path: str | os.PathLike) -> dict[str, Any]:
     missing = [k for k in TRACE_KEYS if k not in document]
     if missing:
         raise TraceFileError(f"{path}: trace file lacks {', '.join(missing)}")
+    indicators = document["indicators"]
+    if not isinstance(indicators, dict):
+        raise TraceFileError(f"{path}: 'indicators' must be an object")
+    for name, value in indicators.items():
+        # NaN (or null, as NaN is written) would reach the predictors' training and fail
+        # there without naming this file
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            raise TraceFileError(
+                f"{path}: indicator {name!r} of camera {document.get('camera')!r} is "
+                f"{value!r}, not a finite number"
+            )
     rows = document["rows"]
     if not isinstance(rows, list):
         raise TraceFileError(f"{path}: 'rows' must be a list")
