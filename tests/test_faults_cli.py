@@ -88,3 +88,43 @@ def test_an_output_below_a_file_is_named(mesh_dir, tmp_path, capsys):
                       "--height", "4", "--out", str(blocker / "x.png")], capsys)
     assert code == 2, err
     assert str(blocker) in err and "Traceback" not in err
+
+
+def _beyond_memory_side() -> int:
+    """An image side whose square image needs more memory than this machine has."""
+    import math
+
+    from bvhtune.cli.limits import BYTES_PER_PIXEL, available_memory
+
+    available = available_memory()
+    if available is None:
+        pytest.skip("available memory unknown")
+    return 2 * math.isqrt(available // BYTES_PER_PIXEL) + 2
+
+
+@pytest.mark.parametrize("command", ["render", "preview", "tune"])
+def test_an_image_too_large_for_memory_is_refused_up_front(command, repo_root, tmp_path, capsys):
+    side = str(_beyond_memory_side())
+    argv = [command, "--scene", str(repo_root / "scenes" / "sponza.yaml"), "--width", side,
+            "--height", side, "--out", str(tmp_path / "x.png")]
+    if command == "tune":
+        argv += ["--cameras", str(tmp_path / "never_read.csv")]
+    code, err = _run(argv, capsys)
+    assert code == 2, err
+    assert f"--width {side} --height {side}" in err and "GiB of memory" in err
+
+
+@pytest.mark.parametrize("command", ["render", "cameras"])
+def test_a_detail_too_large_for_memory_is_refused_up_front(command, repo_root, tmp_path, capsys):
+    from bvhtune.cli.limits import BYTES_PER_TRIANGLE, available_memory
+    from bvhtune.scene.loader import load_scene
+
+    scene = repo_root / "scenes" / "sponza.yaml"
+    available = available_memory()
+    if available is None:
+        pytest.skip("available memory unknown")
+    detail = 2 * available / BYTES_PER_TRIANGLE / len(load_scene(scene, detail=1.0).triangles)
+    code, err = _run([command, "--scene", str(scene), "--detail", repr(detail),
+                      "--out", str(tmp_path / "x.png")], capsys)
+    assert code == 2, err
+    assert f"--detail {detail:g}" in err and "GiB of memory" in err

@@ -18,6 +18,7 @@ import glob
 import json
 from pathlib import Path
 from bvhtune.cli import arguments
+from bvhtune.cli.limits import check_image
 
 
 def _config(text: str | None):
@@ -29,8 +30,10 @@ def _config(text: str | None):
 def _load(args):
     import warnings
 
+    from bvhtune.cli.limits import check_detail
     from bvhtune.scene.loader import load_scene
 
+    check_detail(args.scene, args.detail)
     with warnings.catch_warnings():
         if getattr(args, "json", False):
             warnings.simplefilter("ignore")   # keep stdout/stderr clean for the JSON consumer
@@ -54,6 +57,7 @@ def render(args) -> int:
     from bvhtune.render.session import RenderSession
 
     config = _config(args.config)
+    check_image(args.width, args.height)
     scene = _load(args)
     camera = _camera(scene, args)
     session = RenderSession(scene, args.width, args.height, max_bounces=args.bounces,
@@ -94,6 +98,7 @@ def preview(args) -> int:
     """``bvhtune preview``."""
     from bvhtune.render.preview import render_preview
 
+    check_image(args.width, args.height)
     scene = _load(args)
     summary = render_preview(scene, args.out, width=args.width, height=args.height,
                              spp=args.spp, max_bounces=args.bounces, seed=args.seed,

@@ -17,7 +17,8 @@ import time
 
 from bvhtune.scene.cameras import camera_path, read_cameras, write_cameras, \
     write_csv_atomically
-from bvhtune.scene.indicators import CLIPPED_NAMES, indicator_table
+from bvhtune.scene.indicators import (CAMERA_NORMALISATIONS, CLIPPED_NAMES,
+                                      DEFAULT_CAMERA_NORMALISATION, indicator_table)
 from bvhtune.scene.loader import load_scene
 from bvhtune.cli import arguments
 
@@ -30,10 +31,18 @@ def _add_scene_arguments(parser: argparse.ArgumentParser) -> None:
                              "file's paper_detail (default: the file's detail)")
 
 
+def _load(args):
+    """The scene at ``--detail``, after checking that it fits in memory."""
+    from bvhtune.cli.limits import check_detail
+
+    check_detail(args.scene, args.detail)
+    return load_scene(args.scene, detail=args.detail)
+
+
 def scene_info(args) -> int:
     """``bvhtune scene-info``."""
     start = time.perf_counter()
-    scene = load_scene(args.scene, detail=args.detail)
+    scene = _load(args)
     load_s = time.perf_counter() - start
     info = scene.summary()
     info["load_s"] = load_s
@@ -51,7 +60,7 @@ def scene_info(args) -> int:
 
 def cameras(args) -> int:
     """``bvhtune cameras``."""
-    scene = load_scene(args.scene, detail=args.detail)
+    scene = _load(args)
     path = write_cameras(camera_path(scene, args.n), args.out)
     print(json.dumps({"scene": scene.name, "cameras": args.n, "out": str(path)}))
     return 0
@@ -59,10 +68,10 @@ def cameras(args) -> int:
 
 def indicators(args) -> int:
     """``bvhtune indicators``."""
-    scene = load_scene(args.scene, detail=args.detail)
+    scene = _load(args)
     cams = read_cameras(args.cameras)
     start = time.perf_counter()
-    table = indicator_table(scene, cams)
+    table = indicator_table(scene, cams, args.camera_normalisation)
     compute_s = time.perf_counter() - start
     path = write_csv_atomically(table, args.out)
     clipped = {name[len("clipped_"):]: int(table[name].sum()) for name in CLIPPED_NAMES
@@ -91,5 +100,10 @@ def register(subparsers) -> None:
                                                  "and normalised (§4.2), as CSV")
     _add_scene_arguments(p)
     p.add_argument("--cameras", required=True, help="camera table from `bvhtune cameras`")
+    p.add_argument("--camera-normalisation", choices=CAMERA_NORMALISATIONS,
+                   default=DEFAULT_CAMERA_NORMALISATION,
+                   help="range of the camera and target coordinates: table2 (-10..10, Table 2), "
+                        "section4.2 (-1e4..1e4, §4.2) or scene (the scene's bounding box: its "
+                        f"centre +- half its diagonal); default {DEFAULT_CAMERA_NORMALISATION}")
     p.add_argument("--out", required=True, help="output CSV")
     p.set_defaults(func=indicators)

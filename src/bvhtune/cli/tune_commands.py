@@ -74,9 +74,12 @@ def register(subparsers) -> None:
 
 
 def run_tune(args: argparse.Namespace) -> int:
+    from bvhtune.cli.limits import check_detail, check_image
     from bvhtune.tune.baseline import run_baseline
     from bvhtune.tune.store import MeasurementSettings
 
+    check_image(args.width, args.height)
+    check_detail(args.scene, args.detail)
     settings = MeasurementSettings(
         width=args.width, height=args.height, max_bounces=args.max_bounces,
         render_seed=args.render_seed, frame=0, repeats=args.repeats, threads=args.threads,
