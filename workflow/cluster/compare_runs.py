@@ -7,7 +7,8 @@ check fails:
   ``sacct`` and completed there (jobs of ``localrule: True`` rules run on the submitting host
   by design and are counted apart);
 - the interrupted run lost nothing: no measurement key appears twice in the SLURM run's cache
-  (a key measured again would mean a finished measurement was lost);
+  (a key measured again would mean a finished measurement was lost), and the resumed run
+  remade none of the files the interrupted run had left;
 - the deterministic results equal the local run's: cameras, indicators and splits tables
   byte for byte, and the counters (node visits, triangle tests, rays) of every configuration
   both runs measured. Timings, and so the searches' paths, differ between any two runs.
@@ -60,6 +61,8 @@ def main(argv=None) -> int:
     parser.add_argument("--since", required=True, help="sacct start time of the SLURM run")
     parser.add_argument("--run1-log", type=Path, required=True)
     parser.add_argument("--run2-log", type=Path, required=True)
+    parser.add_argument("--kept", type=Path, required=True,
+                        help="'path mtime' lines of the files the interrupted run left")
     args = parser.parse_args(argv)
     report: dict = {}
     failures = []
@@ -88,6 +91,15 @@ def main(argv=None) -> int:
     report["measured_twice"] = len(twice)
     if twice:
         failures.append(f"{len(twice)} measurement keys appear twice in the SLURM cache, e.g. {twice[0]}")
+
+    # ... and redid nothing that had finished: every file the interrupted run left is untouched
+    kept = [line.rsplit(" ", 1) for line in args.kept.read_text().splitlines() if line.strip()]
+    remade = [path for path, mtime in kept
+              if not Path(path).is_file() or abs(Path(path).stat().st_mtime - float(mtime)) > 1e-6]
+    report["files_left_by_the_interrupted_run"] = len(kept)
+    report["of_them_remade_or_removed_by_the_resumed_run"] = remade
+    if remade:
+        failures.append(f"the resumed run remade {len(remade)} finished files, e.g. {remade[0]}")
 
     # deterministic results
     tables = sorted(str(p.relative_to(args.local)) for p in args.local.glob("*/cameras.csv"))

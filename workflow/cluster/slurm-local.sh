@@ -158,7 +158,7 @@ run_slurm() {
     slurm_snakemake >/tmp/slurm-local-run1.log 2>&1 &
     local pid=$!
     while kill -0 "$pid" 2>/dev/null; do
-        if [ "$(grep -c '^Finished job' /tmp/slurm-local-run1.log || true)" -ge 10 ]; then
+        if [ "$(grep -c '^Finished jobid' /tmp/slurm-local-run1.log || true)" -ge 10 ]; then
             kill -INT "$pid"
             break
         fi
@@ -166,10 +166,12 @@ run_slurm() {
     done
     wait "$pid" || true
     local done_before
-    done_before="$(grep -c '^Finished job' /tmp/slurm-local-run1.log || true)"
+    done_before="$(grep -c '^Finished jobid' /tmp/slurm-local-run1.log || true)"
     log "interrupted with $done_before jobs finished; resuming with the same command"
+    # what the interrupted run left: the resumed run must not remake any of it
+    find "$OUT_SLURM" -type f ! -path '*/logs/*' -printf '%p %T@\n' | sort >/tmp/slurm-local-kept
     slurm_snakemake --rerun-incomplete >/tmp/slurm-local-run2.log 2>&1
-    log "resumed run finished: $(grep -c '^Finished job' /tmp/slurm-local-run2.log || true) more jobs"
+    log "resumed run finished: $(grep -c '^Finished jobid' /tmp/slurm-local-run2.log || true) more jobs"
 }
 
 check() {
@@ -179,7 +181,7 @@ check() {
         --config results="$OUT_LOCAL" >/tmp/slurm-local-local.log 2>&1
     "$VENV/bin/python" workflow/cluster/compare_runs.py --slurm "$OUT_SLURM" --local "$OUT_LOCAL" \
         --since "$(cat /tmp/slurm-local-since)" --run1-log /tmp/slurm-local-run1.log \
-        --run2-log /tmp/slurm-local-run2.log
+        --run2-log /tmp/slurm-local-run2.log --kept /tmp/slurm-local-kept
 }
 
 case "${1:-all}" in
