@@ -17,6 +17,7 @@ check fails:
 from __future__ import annotations
 
 import argparse
+import base64
 import collections
 import filecmp
 import json
@@ -54,7 +55,43 @@ def sacct_states(since: str) -> dict[str, str]:
     return states
 
 
+def incomplete_outputs(workdir: Path) -> set[str]:
+    """Outputs Snakemake marks as incomplete (jobs that were running when it stopped); it
+    removes and remakes them on --rerun-incomplete. A marker's name is the output path in
+    URL-safe base64, split into '@'-prefixed pieces for long paths."""
+    marked = set()
+    root = workdir / ".snakemake" / "incomplete"
+    for marker in root.rglob("*"):
+        if marker.is_file() and marker.name != "migration_underway":
+            pieces = [part.lstrip("@") for part in marker.relative_to(root).parts]
+            marked.add(base64.urlsafe_b64decode("".join(pieces)).decode())
+    return marked
+
+
+def snapshot(results: Path, out: Path, workdir: Path) -> int:
+    """'path mtime' of every finished file a run left: outputs, not logs, not the cache
+    (append-only, checked by key), not incomplete outputs."""
+    skip = incomplete_outputs(workdir)
+    lines = []
+    for path in sorted(results.rglob("*")):
+        rel = str(path.relative_to(workdir)) if path.is_absolute() else str(path)
+        if not path.is_file() or "logs" in path.parts or "cache" in path.parts or rel in skip:
+            continue
+        lines.append(f"{rel} {path.stat().st_mtime}")
+    out.write_text("\n".join(lines) + "\n")
+    print(f"{len(lines)} finished files recorded, {len(skip)} incomplete outputs left out")
+    return 0
+
+
 def main(argv=None) -> int:
+    if argv is None:
+        argv = sys.argv[1:]
+    if argv[:1] == ["snapshot"]:
+        snap = argparse.ArgumentParser(prog="compare_runs.py snapshot")
+        snap.add_argument("--results", type=Path, required=True)
+        snap.add_argument("--out", type=Path, required=True)
+        options = snap.parse_args(argv[1:])
+        return snapshot(options.results, options.out, Path.cwd())
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--slurm", type=Path, required=True)
     parser.add_argument("--local", type=Path, required=True)

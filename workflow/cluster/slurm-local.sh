@@ -169,7 +169,7 @@ run_slurm() {
     done_before="$(grep -c '^Finished jobid' /tmp/slurm-local-run1.log || true)"
     log "interrupted with $done_before jobs finished; resuming with the same command"
     # what the interrupted run left: the resumed run must not remake any of it
-    find "$OUT_SLURM" -type f ! -path '*/logs/*' -printf '%p %T@\n' | sort >/tmp/slurm-local-kept
+    "$VENV/bin/python" workflow/cluster/compare_runs.py snapshot --results "$OUT_SLURM" --out /tmp/slurm-local-kept
     slurm_snakemake --rerun-incomplete >/tmp/slurm-local-run2.log 2>&1
     log "resumed run finished: $(grep -c '^Finished jobid' /tmp/slurm-local-run2.log || true) more jobs"
 }
