@@ -8,6 +8,8 @@ scene_dir: scenes
 scenes: [sponza, gallery, vokselia_spawn, conference, fireplace_room, buddha, car]  # §5
 detail: 0.3            # paper profile: "paper" (each scene file's paper_detail)
 cameras: 20            # paper: 100 per scene (§5.2.1)
+indicators:            # Table 2, §4.2
+  camera_normalisation: scene  # or table2 (-10..10) / section4.2 (-1e4..1e4); docs/predictors.md
 measurement:           # one iteration = one BVH build + one frame at 1 spp (§5.2.1)
   width: 64            # paper profile: 128
   height: 48           # paper profile: 128

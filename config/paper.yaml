@@ -13,6 +13,8 @@ scene_dir: scenes
 scenes: [sponza, gallery, vokselia_spawn, conference, fireplace_room, buddha, car]
 detail: paper
 cameras: 100
+indicators:
+  camera_normalisation: scene  # the paper gives -10..10 (Table 2) and 1e4 (§4.2); docs/predictors.md
 measurement:
   width: 128
   height: 128

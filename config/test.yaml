@@ -9,6 +9,8 @@ scene_dir: scenes
 scenes: [sponza, vokselia_spawn, car]
 detail: 0.05
 cameras: 5
+indicators:
+  camera_normalisation: scene  # the paper gives -10..10 (Table 2) and 1e4 (§4.2); docs/predictors.md
 measurement:
   width: 16
   height: 12

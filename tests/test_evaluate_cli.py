@@ -122,3 +122,38 @@ def test_errors_name_the_problem(baselines, tmp_path, capsys):
     assert "splits.csv" in capsys.readouterr().err
     assert main(["evaluate", "--traces", str(tmp_path / "empty"), "--out", str(tmp_path)]) == 2
     assert "no trace files" in capsys.readouterr().err
+
+
+def test_states_from_the_indicator_tables_under_a_chosen_normalisation(baselines, mesh_dir,
+                                                                       tmp_path, capsys):
+    root = baselines
+    for name in SCENES:
+        assert main(["indicators", "--scene", str(mesh_dir / f"{name}.obj"),
+                     "--cameras", str(root / f"cameras_{name}.csv"),
+                     "--out", str(tmp_path / f"indicators_{name}.csv")]) == 0
+    capsys.readouterr()
+    common = ["evaluate", "--traces", str(root / "baseline"), "--splits", "2", "--seed", "3",
+              "--scene-path", str(mesh_dir / "{scene}.obj"),
+              "--cameras-path", str(root / "cameras_{scene}.csv"),
+              "--cache", str(tmp_path / "cache"), "--rbf-features", "10", "--epochs", "2"]
+    pattern = str(tmp_path / "indicators_{scene}.csv")
+    for reading in ("table2", None):
+        option = ["--camera-normalisation", reading] if reading else []
+        out = tmp_path / f"ev-{reading}"
+        assert main([*common, "--indicators", pattern, *option, "--out", str(out)]) == 0
+        info = json.loads((out / "evaluation.json").read_text())
+        assert info["camera_normalisation"] == (reading or "scene")  # the tables' default
+    capsys.readouterr()
+
+    # a stale table is named by its file; a reading needs the tables
+    stale = pd.read_csv(tmp_path / f"indicators_{SCENES[1]}.csv")
+    stale.loc[2, "camera_z"] += 1.0
+    stale.to_csv(tmp_path / f"indicators_{SCENES[1]}.csv", index=False)
+    assert main([*common, "--indicators", pattern, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert f"indicators_{SCENES[1]}.csv" in err and "camera 2: camera_z" in err
+    assert main([*common, "--indicators", str(tmp_path / "none_{scene}.csv"),
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "none_CornellBox-Original.csv" in capsys.readouterr().err
+    assert main([*common, "--camera-normalisation", "table2", "--out", str(tmp_path / "x")]) == 2
+    assert "--camera-normalisation needs --indicators" in capsys.readouterr().err

@@ -35,6 +35,8 @@ from bvhtune.scene.indicators import (
 )
 from bvhtune.scene.model import Scene
 
+#: INDICATOR_RANGES holds the camera coordinates' §4.2 reading; these tests use that one
+SECTION = "section4.2"
 #: an ordinary in-range value for every indicator (the middle of its range)
 MIDDLE = {name: 0.5 * (low + high) for name, (low, high) in INDICATOR_RANGES.items()}
 
@@ -42,7 +44,7 @@ MIDDLE = {name: 0.5 * (low + high) for name, (low, high) in INDICATOR_RANGES.ite
 def _normalise_strictly(raw):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no overflow / invalid-value warnings either
-        return normalise_indicators(raw)
+        return normalise_indicators(raw, SECTION)
 
 
 @pytest.mark.parametrize("name", INDICATOR_NAMES)
@@ -77,7 +79,7 @@ def test_the_largest_floats_are_clipped_and_flagged(name):
     for value, expected in ((-1.7e308, 0.0), (1.7e308, 1.0)):
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            norm = normalise_indicators({**MIDDLE, name: value})
+            norm = normalise_indicators({**MIDDLE, name: value}, SECTION)
         assert norm[f"norm_{name}"] == expected and norm[f"clipped_{name}"]
         assert sum(norm[c] for c in CLIPPED_NAMES) == 1
 
@@ -91,10 +93,10 @@ def test_the_table_path_agrees_at_every_extreme():
     table = pd.DataFrame(rows, columns=list(INDICATOR_NAMES))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        normalised = normalise_indicators(table)
+        normalised = normalise_indicators(table, SECTION)
     assert ((normalised[list(NORM_NAMES)] >= 0) & (normalised[list(NORM_NAMES)] <= 1)).all().all()
     for i, row in enumerate(rows):
-        single = normalise_indicators(row)
+        single = normalise_indicators(row, SECTION)
         for column in (*NORM_NAMES, *CLIPPED_NAMES):
             assert normalised.loc[i, column] == single[column], (i, column)
 

@@ -10,13 +10,14 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from bvhtune.cli import scene_commands
 from bvhtune.scene import load_scene, read_cameras
-from bvhtune.scene.indicators import CLIPPED_NAMES, INDICATOR_NAMES, NORM_NAMES, \
-    compute_indicators
+from bvhtune.scene.indicators import BOUNDS_NAMES, CLIPPED_NAMES, DEFAULT_CAMERA_NORMALISATION, \
+    INDICATOR_NAMES, NORM_NAMES, compute_indicators
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 BUDDHA = str(SCENES / "buddha.yaml")
@@ -67,13 +68,23 @@ def test_cameras_then_indicators(runner, tmp_path, capsys):
     assert runner(["indicators", "--scene", BUDDHA, "--detail", "0.05", "--cameras", str(cams),
                    "--out", str(out)]) == 0
     table = pd.read_csv(out)
-    assert list(table.columns) == ["camera", *INDICATOR_NAMES, *NORM_NAMES, *CLIPPED_NAMES]
+    assert list(table.columns) == ["camera", *INDICATOR_NAMES, *BOUNDS_NAMES,
+                                   "camera_normalisation", *NORM_NAMES, *CLIPPED_NAMES]
+    assert set(table["camera_normalisation"]) == {DEFAULT_CAMERA_NORMALISATION}
     assert len(table) == 12
     expected = compute_indicators(load_scene(BUDDHA, detail=0.05), cameras[5])
     for name, value in expected.items():
         assert table.loc[5, name] == pytest.approx(value, rel=1e-12), name
     report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert report["cameras"] == 12 and report["clipped"] == {}
+    # the option reaches the table: Table 2's reading of the same cameras
+    assert runner(["indicators", "--scene", BUDDHA, "--detail", "0.05", "--cameras", str(cams),
+                   "--camera-normalisation", "table2", "--out", str(out)]) == 0
+    table2 = pd.read_csv(out)
+    assert set(table2["camera_normalisation"]) == {"table2"}
+    assert table2.loc[5, "norm_camera_x"] == pytest.approx((expected["camera_x"] + 10) / 20) \
+        or table2.loc[5, "clipped_camera_x"]
+    assert not np.allclose(table2["norm_camera_z"], table["norm_camera_z"])
 
 
 def test_errors_reach_the_user_with_the_file_name(tmp_path, capsys):
@@ -87,3 +98,8 @@ def test_errors_reach_the_user_with_the_file_name(tmp_path, capsys):
     assert "no.csv" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         run_direct(["cameras", "--scene", BUDDHA, "--n", "0", "--out", "x.csv"])
+    with pytest.raises(SystemExit) as exit_:
+        run_main(["indicators", "--scene", BUDDHA, "--cameras", str(tmp_path / "no.csv"),
+                  "--camera-normalisation", "metres", "--out", str(tmp_path / "o.csv")])
+    assert exit_.value.code == 2
+    assert "--camera-normalisation" in capsys.readouterr().err

@@ -10,9 +10,11 @@ import pytest
 import trimesh
 
 from bvhtune.scene.cameras import Camera
-from bvhtune.scene.indicators import (CLIPPED_NAMES, INDICATOR_NAMES, INDICATOR_RANGES,
-                                      NORM_NAMES, compute_indicators, indicator_table,
-                                      normalise_indicators, scene_indicators)
+from bvhtune.scene.indicators import (BOUNDS_NAMES, CAMERA_NORMALISATIONS, CLIPPED_NAMES,
+                                      DEFAULT_CAMERA_NORMALISATION, INDICATOR_NAMES,
+                                      INDICATOR_RANGES, NORM_NAMES, compute_indicators,
+                                      indicator_table, normalise_indicators, scene_bounds,
+                                      scene_indicators)
 from bvhtune.scene.model import Environment, Material, Scene
 
 CAMERA = Camera((1.0, 2.0, 3.0), (4.0, 5.0, 6.0), 30.0)
@@ -85,7 +87,7 @@ def test_camera_at_a_known_place():
     assert [values[n] for n in ("camera_x", "camera_y", "camera_z")] == [1, 2, 3]
     assert [values[n] for n in ("target_x", "target_y", "target_z")] == [4, 5, 6]
     assert values["vertical_fov"] == 30
-    norm = normalise_indicators(values)
+    norm = normalise_indicators(values, "section4.2")
     assert norm["norm_camera_x"] == pytest.approx((1 + 1e4) / 2e4)
     assert norm["norm_target_z"] == pytest.approx((6 + 1e4) / 2e4)
     assert norm["norm_vertical_fov"] == pytest.approx(30 / 180)
@@ -105,7 +107,7 @@ def test_normalisation_clips_and_flags_values_outside_the_ranges():
     raw = compute_indicators(unit_cube(), CAMERA)
     raw.update(num_triangles=2e7, camera_x=-2e4, camera_y=0.0, var_tri_size_mean=5e-3,
                total_area=12.0)
-    norm = normalise_indicators(raw)
+    norm = normalise_indicators(raw, "section4.2")
     assert norm["norm_num_triangles"] == 1.0 and norm["clipped_num_triangles"]
     assert norm["norm_camera_x"] == 0.0 and norm["clipped_camera_x"]
     assert norm["norm_camera_y"] == pytest.approx(0.5) and not norm["clipped_camera_y"]
@@ -114,7 +116,7 @@ def test_normalisation_clips_and_flags_values_outside_the_ranges():
     assert all(0.0 <= norm[n] <= 1.0 for n in NORM_NAMES)
     # exactly at the maxima: not clipped
     raw.update(num_triangles=1e7, camera_x=1e4)
-    norm = normalise_indicators(raw)
+    norm = normalise_indicators(raw, "section4.2")
     assert norm["norm_num_triangles"] == 1.0 and not norm["clipped_num_triangles"]
     assert norm["norm_camera_x"] == 1.0 and not norm["clipped_camera_x"]
 
@@ -122,23 +124,25 @@ def test_normalisation_clips_and_flags_values_outside_the_ranges():
 def test_normalisation_rejects_missing_and_non_finite_values():
     raw = compute_indicators(unit_cube(), CAMERA)
     with pytest.raises(ValueError, match="extent"):
-        normalise_indicators({k: v for k, v in raw.items() if k != "extent"})
+        normalise_indicators({k: v for k, v in raw.items() if k != "extent"}, "section4.2")
     with pytest.raises(ValueError, match="diffuse_ratio"):
-        normalise_indicators({**raw, "diffuse_ratio": float("nan")})
+        normalise_indicators({**raw, "diffuse_ratio": float("nan")}, "section4.2")
 
 
 def test_dataframe_normalisation_matches_the_mapping_one():
     scene = two_meshes()
     cams = [CAMERA, Camera((-3e4, 0, 0), (0, 0, 0), 90.0)]
-    table = indicator_table(scene, cams)
-    assert list(table.columns) == ["camera", *INDICATOR_NAMES, *NORM_NAMES, *CLIPPED_NAMES]
+    table = indicator_table(scene, cams, "section4.2")
+    assert list(table.columns) == ["camera", *INDICATOR_NAMES, *BOUNDS_NAMES,
+                                   "camera_normalisation", *NORM_NAMES, *CLIPPED_NAMES]
     assert table["camera"].tolist() == [0, 1]
+    assert set(table["camera_normalisation"]) == {"section4.2"}
     for i, cam in enumerate(cams):
-        norm = normalise_indicators(compute_indicators(scene, cam))
+        norm = normalise_indicators(compute_indicators(scene, cam), "section4.2")
         for name, value in norm.items():
             assert table.loc[i, name] == value, name
     assert bool(table.loc[1, "clipped_camera_x"]) and not bool(table.loc[0, "clipped_camera_x"])
-    assert isinstance(normalise_indicators(table[list(INDICATOR_NAMES)]), pd.DataFrame)
+    assert isinstance(normalise_indicators(table[list(INDICATOR_NAMES)], "section4.2"), pd.DataFrame)
 
 
 def test_scene_part_is_cached_on_the_scene():
@@ -161,3 +165,88 @@ def test_var_tri_size_uses_areas_normalised_by_the_squared_diagonal():
                  "var_tri_size_var"):
         assert b[name] == pytest.approx(a[name], rel=1e-6), name
     assert b["extent"] == pytest.approx(1000 * a["extent"])
+
+
+# -- the camera normalisation: Table 2's -10..10, §4.2's 1e4, or the scene's bounding box ----
+def test_table2_reading_maps_minus_ten_to_ten():
+    raw = compute_indicators(unit_cube(), CAMERA)  # camera (1, 2, 3), target (4, 5, 6)
+    norm = normalise_indicators(raw, "table2")
+    assert norm["norm_camera_x"] == pytest.approx(11 / 20)
+    assert norm["norm_target_z"] == pytest.approx(16 / 20)
+    assert not norm["clipped_camera_x"]
+    norm = normalise_indicators({**raw, "camera_x": -10.5, "target_y": 10.0}, "table2")
+    assert norm["norm_camera_x"] == 0.0 and norm["clipped_camera_x"]
+    assert norm["norm_target_y"] == 1.0 and not norm["clipped_target_y"]
+    # the other indicators do not depend on the camera reading
+    for name in INDICATOR_NAMES:
+        if not name.startswith(("camera_", "target_")):
+            assert norm[f"norm_{name}"] == normalise_indicators(raw, "section4.2")[f"norm_{name}"]
+
+
+def test_scene_reading_is_the_box_centre_plus_minus_half_its_diagonal():
+    scene = two_meshes()  # bounding box (0,0,0)-(3,3,4): centre (1.5, 1.5, 2), diagonal sqrt(34)
+    d = math.sqrt(34)
+    assert scene_bounds(scene) == dict(zip(BOUNDS_NAMES, (0.0, 0.0, 0.0, 3.0, 3.0, 4.0)))
+    raw = {**compute_indicators(scene, CAMERA), **scene_bounds(scene)}
+    norm = normalise_indicators(raw, "scene")
+    assert norm["norm_camera_x"] == pytest.approx(0.5 + (1 - 1.5) / d)
+    assert norm["norm_camera_z"] == pytest.approx(0.5 + (3 - 2) / d)
+    assert norm["norm_target_x"] == pytest.approx(0.5 + (4 - 1.5) / d)
+    assert not norm["clipped_target_x"]
+    assert norm["norm_target_y"] == 1.0 and norm["clipped_target_y"]  # 3.5 > d / 2 above
+    # the box's corners are inside; a camera a diagonal away is clipped
+    corner = normalise_indicators({**raw, "camera_x": 0.0, "camera_z": 4.0}, "scene")
+    assert 0.0 < corner["norm_camera_x"] < corner["norm_camera_z"] < 1.0
+    far = normalise_indicators({**raw, "camera_x": 1.5 + d}, "scene")
+    assert far["norm_camera_x"] == 1.0 and far["clipped_camera_x"]
+    # the box may also be given apart from the indicators
+    alone = normalise_indicators(compute_indicators(scene, CAMERA), "scene",
+                                 bounds=[[0, 0, 0], [3, 3, 4]])
+    assert alone == norm
+
+
+def test_only_the_scene_reading_does_not_depend_on_the_units():
+    metres = two_meshes()
+    millimetres = Scene("mm", metres.vertices * 1000.0, metres.triangles, metres.triangle_mesh,
+                        metres.triangle_material, metres.mesh_names, metres.materials,
+                        metres.environment)
+    camera_mm = Camera(np.asarray(CAMERA.position) * 1000, np.asarray(CAMERA.target) * 1000,
+                       CAMERA.vertical_fov)
+    positions = [f"norm_{a}_{x}" for a in ("camera", "target") for x in "xyz"]
+    for reading in CAMERA_NORMALISATIONS:
+        m = indicator_table(metres, [CAMERA], reading).loc[0, positions].to_numpy(dtype=float)
+        mm = indicator_table(millimetres, [camera_mm], reading).loc[0, positions].to_numpy(dtype=float)
+        if reading == "scene":
+            np.testing.assert_allclose(mm, m, rtol=1e-12)
+        else:
+            assert not np.allclose(mm, m, rtol=1e-3), reading
+
+
+def test_the_table_and_mapping_agree_under_every_reading():
+    scene = two_meshes()
+    cams = [CAMERA, Camera((-30.0, 0, 0), (0, 0, 0), 90.0)]
+    for reading in CAMERA_NORMALISATIONS:
+        table = indicator_table(scene, cams, reading)
+        assert set(table["camera_normalisation"]) == {reading}
+        again = normalise_indicators(table, reading)  # bounds read from the table's columns
+        for i, cam in enumerate(cams):
+            norm = normalise_indicators({**compute_indicators(scene, cam), **scene_bounds(scene)},
+                                        reading)
+            for name, value in norm.items():
+                assert table.loc[i, name] == value == again.loc[i, name], (reading, name)
+    assert set(indicator_table(scene, cams)["camera_normalisation"]) == \
+        {DEFAULT_CAMERA_NORMALISATION}
+
+
+def test_camera_normalisation_errors_name_the_problem():
+    raw = compute_indicators(two_meshes(), CAMERA)
+    with pytest.raises(ValueError, match="bounding box"):
+        normalise_indicators(raw, "scene")
+    with pytest.raises(ValueError, match="table2, section4.2, scene"):
+        normalise_indicators(raw, "metres")
+    with pytest.raises(ValueError, match="table2, section4.2, scene"):
+        indicator_table(two_meshes(), [CAMERA], "metres")
+    with pytest.raises(ValueError, match="positive size"):
+        normalise_indicators(raw, "scene", bounds=[[1, 1, 1], [1, 1, 1]])
+    with pytest.raises(ValueError, match="min <= max"):
+        normalise_indicators(raw, "scene", bounds=[[1, 1, 1], [0, 0, 0]])

@@ -10,6 +10,7 @@ rule evaluate:
     input:
         traces=checked_traces,
         cameras=[cameras_csv(scene) for scene in SCENES],
+        indicators=[f"{RESULTS}/{scene}/indicators.csv" for scene in SCENES],
         scenes=[scene_file(scene) for scene in SCENES],
     output:
         [f"{RESULTS}/evaluation/{name}" for name in EVALUATION_FILES],
@@ -30,6 +31,7 @@ rule evaluate:
         # functions, so that "{scene}" reaches the CLI unexpanded
         scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
         cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
+        indicators_path=lambda wildcards: f"{RESULTS}/{{scene}}/indicators.csv",
         objectives=" ".join(OBJECTIVES),
         splits=EVALUATION["splits"],
         fraction=EVALUATION["train_fraction"],
@@ -45,6 +47,7 @@ rule evaluate:
         "bvhtune evaluate --traces {params.traces} --objectives {params.objectives}"
         " --splits {params.splits} --train-fraction {params.fraction} --seed {params.seed}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
+        " --indicators '{params.indicators_path}'"
         " --cache {params.cache} --rbf-features {params.features}"
         " --rbf-width {params.width} --learning-rate {params.rate}"
         " --epochs {params.epochs} --decay {params.decay} --step {params.step}"

@@ -22,7 +22,8 @@ rule cameras:
 
 
 rule indicators:
-    """The 17 Table 2 indicators per camera, raw and normalised (§4.2)."""
+    """The 17 Table 2 indicators per camera, raw and normalised (§4.2) with the profile's
+    indicators.camera_normalisation; the evaluation takes its states from here."""
     input:
         scene=scene_input,
         cameras=f"{RESULTS}/{{scene}}/cameras.csv",
@@ -34,9 +35,11 @@ rule indicators:
         CONDA_ENV
     params:
         detail=detail_argument,
+        normalisation=config["indicators"]["camera_normalisation"],
     shell:
         "bvhtune indicators --scene {input.scene} {params.detail}"
-        " --cameras {input.cameras} --out {output} > {log} 2>&1"
+        " --cameras {input.cameras} --camera-normalisation {params.normalisation}"
+        " --out {output} > {log} 2>&1"
 
 
 rule scene_info:

@@ -59,6 +59,21 @@ properties:
     type: integer
     minimum: 2
     default: 100
+  indicators:
+    description: the 17 indicators of Table 2 and their normalisation (§3.2, §4.2)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      camera_normalisation:
+        description: >
+          range of the camera and target coordinates, where the paper gives two:
+          table2 (-10..10, Table 2), section4.2 (-1e4..1e4, §4.2 "a maximum of 10000"),
+          or scene (relative to the scene's bounding box: its centre +- half its
+          diagonal, independent of the scene's units; the default, chosen by measurement,
+          docs/predictors.md)
+        enum: [table2, section4.2, scene]
+        default: scene
   measurement:
     description: >
       how one search iteration is measured: build the BVH and render one frame at one

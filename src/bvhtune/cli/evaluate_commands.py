@@ -23,6 +23,7 @@ EVALUATION_JSON = "evaluation.json"
 def register(subparsers) -> None:
     """Add this stage's sub-commands to the ``bvhtune`` parser."""
     from bvhtune.predict.rbf import STEP_RULES
+    from bvhtune.scene.indicators import CAMERA_NORMALISATIONS
 
     p = subparsers.add_parser(
         "evaluate",
@@ -49,6 +50,13 @@ def register(subparsers) -> None:
                         "(needed only when a prediction must be rendered)")
     p.add_argument("--cache", type=Path, default=None,
                    help="measurement cache directory (default: <traces>/cache)")
+    p.add_argument("--indicators", default=None,
+                   help="indicator table of each scene (`bvhtune indicators`), {scene} replaced "
+                        "by its name: the states are taken from it (default: the states the "
+                        "traces recorded)")
+    p.add_argument("--camera-normalisation", choices=CAMERA_NORMALISATIONS, default=None,
+                   help="normalise the camera and target coordinates of the --indicators tables "
+                        "again with this reading (default: as the tables were written)")
     p.add_argument("--rbf-features", type=arguments.positive_int, default=100, help="RBF feature count (paper: 100)")
     p.add_argument("--rbf-width", type=arguments.positive_number, default=1.0, help="RBF width ω (paper: 1)")
     p.add_argument("--learning-rate", type=arguments.positive_number, default=0.5, help="Greedy-GQ step α")
@@ -84,6 +92,35 @@ def _versions() -> dict:
             "scikit-learn": sklearn.__version__}
 
 
+def _restate(traces, paths, camera_normalisation):
+    """The traces with their states from the scenes' indicator tables (protocol.restate);
+    a table that cannot serve is named by its file."""
+    import pandas as pd
+
+    from bvhtune.evaluate.protocol import restate
+
+    parts, used = [], set()
+    for scene, path in paths.items():
+        try:
+            table = pd.read_csv(path)
+        except FileNotFoundError:
+            raise UserError(f"--indicators: no indicator table {path} for scene {scene!r}") from None
+        except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+            raise UserError(f"--indicators: {path} is not an indicator table ({exc})") from None
+        table.insert(0, "scene", scene)
+        try:
+            part, normalisation = restate(traces[traces["scene"].astype(str) == scene], table,
+                                          camera_normalisation)
+        except ValueError as exc:
+            raise UserError(f"--indicators {path}: {exc}") from None
+        parts.append(part)
+        used.add(normalisation)
+    if len(used) > 1:
+        raise UserError(f"--indicators: the tables were normalised differently ({', '.join(sorted(used))});"
+                        " make them again with one camera normalisation")
+    return pd.concat(parts).sort_index(), used.pop()
+
+
 def run_evaluate(args) -> int:
     from bvhtune.evaluate.measure import CachedRenderMeasure, trace_settings
     from bvhtune.evaluate.protocol import load_traces, make_splits, run_protocol
@@ -106,6 +143,12 @@ def run_evaluate(args) -> int:
 
     measure = CachedRenderMeasure(paths_for(args.scene_path), paths_for(args.cameras_path),
                                   settings, args.cache if args.cache else args.traces / "cache")
+    camera_normalisation = None
+    if args.indicators is not None:
+        traces, camera_normalisation = _restate(traces, paths_for(args.indicators),
+                                                args.camera_normalisation)
+    elif args.camera_normalisation is not None:
+        raise UserError("--camera-normalisation needs --indicators (the tables to normalise)")
     cameras = traces.loc[:, ["scene", "camera"]].drop_duplicates()
     splits = make_splits(cameras, args.splits, args.train_fraction, args.seed)
     rbf_params = {"n_features": args.rbf_features, "width": args.rbf_width,
@@ -133,6 +176,7 @@ def run_evaluate(args) -> int:
         "splits": args.splits, "train_fraction": args.train_fraction, "seed": args.seed,
         "split_seeds": sorted(set(int(s) for s in result.splits["split_seed"])),
         "rbf": rbf_params, "ridge_alpha": args.ridge_alpha,
+        "camera_normalisation": camera_normalisation or "as recorded in the traces",
         "predictions": len(result.predictions),
         "reused_from_traces": result.n_reused, "measured": result.n_measured,
         "rendered": measure.n_rendered, "from_cache": measure.n_cached,

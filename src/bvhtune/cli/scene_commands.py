@@ -17,7 +17,8 @@ import time
 
 from bvhtune.scene.cameras import camera_path, read_cameras, write_cameras, \
     write_csv_atomically
-from bvhtune.scene.indicators import CLIPPED_NAMES, indicator_table
+from bvhtune.scene.indicators import (CAMERA_NORMALISATIONS, CLIPPED_NAMES,
+                                      DEFAULT_CAMERA_NORMALISATION, indicator_table)
 from bvhtune.scene.loader import load_scene
 from bvhtune.cli import arguments
 
@@ -70,7 +71,7 @@ def indicators(args) -> int:
     scene = _load(args)
     cams = read_cameras(args.cameras)
     start = time.perf_counter()
-    table = indicator_table(scene, cams)
+    table = indicator_table(scene, cams, args.camera_normalisation)
     compute_s = time.perf_counter() - start
     path = write_csv_atomically(table, args.out)
     clipped = {name[len("clipped_"):]: int(table[name].sum()) for name in CLIPPED_NAMES
@@ -99,5 +100,10 @@ def register(subparsers) -> None:
                                                  "and normalised (§4.2), as CSV")
     _add_scene_arguments(p)
     p.add_argument("--cameras", required=True, help="camera table from `bvhtune cameras`")
+    p.add_argument("--camera-normalisation", choices=CAMERA_NORMALISATIONS,
+                   default=DEFAULT_CAMERA_NORMALISATION,
+                   help="range of the camera and target coordinates: table2 (-10..10, Table 2), "
+                        "section4.2 (-1e4..1e4, §4.2) or scene (the scene's bounding box: its "
+                        f"centre +- half its diagonal); default {DEFAULT_CAMERA_NORMALISATION}")
     p.add_argument("--out", required=True, help="output CSV")
     p.set_defaults(func=indicators)

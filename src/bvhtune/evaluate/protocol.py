@@ -52,6 +52,7 @@ __all__ = [
     "load_traces",
     "make_splits",
     "objective_values",
+    "restate",
     "run_protocol",
     "state_columns",
 ]
@@ -92,6 +93,65 @@ def state_columns() -> list[str]:
     from bvhtune.scene.indicators import INDICATOR_NAMES
 
     return [f"norm_{name}" for name in INDICATOR_NAMES]
+
+
+def restate(traces: pd.DataFrame, indicators: pd.DataFrame,
+            camera_normalisation: str | None = None) -> tuple[pd.DataFrame, str]:
+    """``traces`` with their states (``norm_<name>``) taken from the indicator tables.
+
+    ``indicators`` are the indicators stage's tables (:func:`bvhtune.scene.indicators.
+    indicator_table`) of every scene with a ``scene`` column.  With ``camera_normalisation``
+    None the tables' own normalised columns are used (the profile's normalisation, which
+    every table must share); otherwise the raw indicators are normalised again with that
+    reading (:data:`bvhtune.scene.indicators.CAMERA_NORMALISATIONS`).  Every searched
+    camera must have a row whose raw indicators equal those its trace recorded, so a stale
+    table is an error naming the scene, camera and indicator.  Returns (traces, the
+    normalisation used).
+    """
+    from bvhtune.scene.indicators import BOUNDS_NAMES, INDICATOR_NAMES, normalise_indicators
+
+    _require_columns(indicators, ["scene", "camera", "camera_normalisation", *INDICATOR_NAMES,
+                                  *state_columns()], "the indicator table")
+    table = indicators.copy()
+    table["scene"] = table["scene"].astype(str)
+    table["camera"] = table["camera"].astype(int)
+    if table.duplicated(["scene", "camera"]).any():
+        r = table[table.duplicated(["scene", "camera"])].iloc[0]
+        raise ValueError(f"the indicator tables hold scene {r['scene']!r}, camera {r['camera']} twice")
+    written = sorted(set(table["camera_normalisation"].astype(str)))
+    if camera_normalisation is None:
+        if len(written) != 1:
+            raise ValueError(f"the indicator tables were normalised differently ({', '.join(written)}); "
+                             "make them again with one camera normalisation")
+        camera_normalisation = written[0]
+    else:
+        if camera_normalisation == "scene":
+            _require_columns(table, BOUNDS_NAMES, "the indicator table (camera normalisation 'scene')")
+        norm = normalise_indicators(table, camera_normalisation)
+        for column in state_columns():
+            table[column] = norm[column].to_numpy()
+    keys = traces.loc[:, ["scene", "camera"]].astype({"scene": str, "camera": int})
+    merged = keys.merge(table, on=["scene", "camera"], how="left", validate="many_to_one")
+    absent = merged["num_meshes"].isna().to_numpy()
+    if absent.any():
+        r = keys[absent].iloc[0]
+        raise ValueError(f"the indicator tables have no row for scene {r['scene']!r}, camera "
+                         f"{r['camera']}, which the traces searched")
+    for name in INDICATOR_NAMES:
+        if name in traces.columns:
+            ours = traces[name].to_numpy(dtype=np.float64)
+            theirs = merged[name].to_numpy(dtype=np.float64)
+            bad = ~np.isclose(ours, theirs, rtol=1e-9, atol=1e-12)
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise ValueError(
+                    f"the indicator table of scene {keys['scene'].iloc[i]!r} disagrees with its "
+                    f"traces at camera {keys['camera'].iloc[i]}: {name} is {theirs[i]!r} there and "
+                    f"{ours[i]!r} in the trace (a stale table? make the indicators again)")
+    out = traces.copy()
+    for column in state_columns():
+        out[column] = merged[column].to_numpy(dtype=np.float64)
+    return out, camera_normalisation
 
 
 def _require_columns(frame: pd.DataFrame, columns: Iterable[str], what: str) -> None:

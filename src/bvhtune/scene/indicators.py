@@ -37,9 +37,28 @@ whatever the scene's units).  Variances are population variances (ddof = 0).
 Normalisation (§4.2): each indicator is mapped linearly from its range to [0, 1], values
 outside the range are clipped and flagged.  "We need to select a meaningful maximum (with
 the default minimum being zero)": 1e7 triangles, 1e5 meshes, lights and extent, area 10,
-FoV 180, diffuse ratio 1, camera positions 1e4.  The camera and target coordinates take
-Table 2's range -1e4..1e4 (they are signed; a minimum of zero would clip every negative
-coordinate), and the two VarTriSize indicators Table 2's maximum 1e-2.
+FoV 180, diffuse ratio 1; the two VarTriSize indicators take Table 2's maximum 1e-2.
+
+**Camera and target positions** are where the paper is not clear.  Table 2 gives
+"Camera Position −10 to 10 (x,y and z)" and "Target Position −10 to 10 (x,y and z)";
+§4.2 says "For the camera positions a maximum of 10000 was used".  The coordinates are
+signed (a minimum of zero would clip every negative one), so each reading is a symmetric
+range.  :data:`CAMERA_NORMALISATIONS` names the choices:
+
+``table2``      −10 .. 10 (Table 2);
+``section4.2``  −1e4 .. 1e4 (§4.2);
+``scene``       relative to the scene's bounding box: the cube of side ``d`` (the
+                bounding-box diagonal) centred on the box's centre, i.e.
+                ``0.5 + (p - centre) / d`` — it holds the whole box whatever its shape, and
+                does not depend on the scene's units.
+
+The stand-in scenes are in metres (sponza's extent is 41): under ``section4.2`` a camera
+path moves by less than 0.01 in normalised units while the field of view moves by 0.06 to
+0.24, so the state hardly sees the camera.  The default (:data:`DEFAULT_CAMERA_NORMALISATION`)
+is this reproduction's choice, made by measurement (docs/predictors.md, "Camera
+normalisation"); the pipeline takes it from the profile's
+``indicators.camera_normalisation``.  :data:`INDICATOR_RANGES` holds the ranges of the
+fixed readings with the §4.2 camera range.
 
 The camera-independent part (10 of the 17) is computed once per scene and cached on it;
 each camera then costs only a dictionary update.
@@ -55,8 +74,10 @@ import pandas as pd
 from bvhtune.scene.cameras import Camera
 from bvhtune.scene.model import Scene, diffuse_fraction
 
-__all__ = ["INDICATOR_NAMES", "NORM_NAMES", "CLIPPED_NAMES", "INDICATOR_RANGES",
-           "compute_indicators", "scene_indicators", "normalise_indicators", "indicator_table"]
+__all__ = ["INDICATOR_NAMES", "NORM_NAMES", "CLIPPED_NAMES", "BOUNDS_NAMES", "INDICATOR_RANGES",
+           "CAMERA_NORMALISATIONS", "DEFAULT_CAMERA_NORMALISATION", "indicator_ranges",
+           "compute_indicators", "scene_indicators", "scene_bounds", "normalise_indicators",
+           "indicator_table"]
 
 #: Table 2, in order
 INDICATOR_NAMES: tuple[str, ...] = (
@@ -69,9 +90,20 @@ INDICATOR_NAMES: tuple[str, ...] = (
 )
 NORM_NAMES: tuple[str, ...] = tuple(f"norm_{n}" for n in INDICATOR_NAMES)
 CLIPPED_NAMES: tuple[str, ...] = tuple(f"clipped_{n}" for n in INDICATOR_NAMES)
+#: the scene's bounding box (not indicators; the ``scene`` camera normalisation needs them)
+BOUNDS_NAMES: tuple[str, ...] = tuple(f"bounds_{end}_{axis}" for end in ("min", "max")
+                                      for axis in "xyz")
 
-_CAMERA_RANGE = (-1e4, 1e4)  # Table 2; §4.2 "for the camera positions a maximum of 10000"
-#: (minimum, maximum) of each indicator for the normalisation (§4.2, Table 2)
+#: the readings of the camera and target range (module docstring)
+CAMERA_NORMALISATIONS: tuple[str, ...] = ("table2", "section4.2", "scene")
+#: this reproduction's choice (docs/predictors.md, "Camera normalisation")
+DEFAULT_CAMERA_NORMALISATION = "scene"
+_FIXED_CAMERA_RANGES = {"table2": (-10.0, 10.0), "section4.2": (-1e4, 1e4)}
+_POSITION_NAMES = ("camera_x", "camera_y", "camera_z", "target_x", "target_y", "target_z")
+
+_CAMERA_RANGE = _FIXED_CAMERA_RANGES["section4.2"]
+#: (minimum, maximum) of each indicator for the normalisation (§4.2, Table 2); the camera
+#: and target coordinates with the §4.2 reading (see :func:`indicator_ranges`)
 INDICATOR_RANGES: dict[str, tuple[float, float]] = {
     "num_meshes": (0.0, 1e5),
     "num_triangles": (0.0, 1e7),
@@ -87,6 +119,45 @@ INDICATOR_RANGES: dict[str, tuple[float, float]] = {
     "var_tri_size_mean": (0.0, 1e-2),
     "var_tri_size_var": (0.0, 1e-2),
 }
+
+
+def _check_normalisation(camera_normalisation: str) -> str:
+    if camera_normalisation not in CAMERA_NORMALISATIONS:
+        raise ValueError(f"camera normalisation must be one of {', '.join(CAMERA_NORMALISATIONS)}, "
+                         f"got {camera_normalisation!r}")
+    return camera_normalisation
+
+
+def indicator_ranges(camera_normalisation: str = DEFAULT_CAMERA_NORMALISATION,
+                     bounds=None) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the 17 indicators in :data:`INDICATOR_NAMES` order, each of shape
+    (rows, 17).
+
+    ``bounds`` (only for ``scene``): the bounding boxes, shape (rows, 6) in
+    :data:`BOUNDS_NAMES` order, or (2, 3) / (6,) for one box.
+    """
+    _check_normalisation(camera_normalisation)
+    low = np.array([[INDICATOR_RANGES[n][0] for n in INDICATOR_NAMES]])
+    high = np.array([[INDICATOR_RANGES[n][1] for n in INDICATOR_NAMES]])
+    positions = [INDICATOR_NAMES.index(n) for n in _POSITION_NAMES]
+    if camera_normalisation in _FIXED_CAMERA_RANGES:
+        low[:, positions], high[:, positions] = _FIXED_CAMERA_RANGES[camera_normalisation]
+        return low, high
+    if bounds is None:
+        raise ValueError("the 'scene' camera normalisation needs the scene's bounding box "
+                         f"({', '.join(BOUNDS_NAMES)})")
+    box = np.asarray(bounds, dtype=np.float64).reshape(-1, 6)
+    if not np.all(np.isfinite(box)) or np.any(box[:, 3:] < box[:, :3]):
+        raise ValueError(f"bounding box {box[0].tolist()} is not finite with min <= max")
+    centre = 0.5 * (box[:, :3] + box[:, 3:])
+    diagonal = np.linalg.norm(box[:, 3:] - box[:, :3], axis=1, keepdims=True)
+    if np.any(diagonal <= 0):
+        raise ValueError("the 'scene' camera normalisation needs a bounding box of positive size")
+    low, high = np.repeat(low, len(box), axis=0), np.repeat(high, len(box), axis=0)
+    low[:, positions] = np.hstack([centre, centre]) - 0.5 * diagonal
+    high[:, positions] = np.hstack([centre, centre]) + 0.5 * diagonal
+    return low, high
+
 
 _CAMERA_NAMES = ("camera_x", "camera_y", "camera_z", "target_x", "target_y", "target_z",
                  "vertical_fov")
@@ -154,30 +225,41 @@ def compute_indicators(scene: Scene, camera: Camera) -> dict[str, float]:
     return {name: values[name] for name in INDICATOR_NAMES}
 
 
-def normalise_indicators(raw):
+def normalise_indicators(raw, camera_normalisation: str = DEFAULT_CAMERA_NORMALISATION,
+                         bounds=None):
     """Normalise raw indicators to [0, 1] by the §4.2 ranges, clipping and flagging.
 
     ``raw`` is a mapping of the 17 names to numbers (returns a dict with ``norm_<name>``
     floats and ``clipped_<name>`` bools) or a DataFrame with the 17 columns (returns a
     DataFrame with the 34 ``norm_``/``clipped_`` columns, same index).
+    ``camera_normalisation`` is one of :data:`CAMERA_NORMALISATIONS` (module docstring);
+    ``scene`` takes the bounding box from ``bounds`` or else from the :data:`BOUNDS_NAMES`
+    entries of ``raw``.
     """
+    _check_normalisation(camera_normalisation)
     if isinstance(raw, pd.DataFrame):
         missing = [n for n in INDICATOR_NAMES if n not in raw.columns]
         if missing:
             raise ValueError(f"indicator table lacks column(s) {', '.join(missing)}")
         x = raw[list(INDICATOR_NAMES)].to_numpy(dtype=np.float64)
+        if bounds is None and camera_normalisation == "scene" \
+                and all(n in raw.columns for n in BOUNDS_NAMES):
+            bounds = raw[list(BOUNDS_NAMES)].to_numpy(dtype=np.float64)
     elif isinstance(raw, Mapping):
         missing = [n for n in INDICATOR_NAMES if n not in raw]
         if missing:
             raise ValueError(f"indicators lack {', '.join(missing)}")
         x = np.array([[float(raw[n]) for n in INDICATOR_NAMES]], dtype=np.float64)
+        if bounds is None and camera_normalisation == "scene" and all(n in raw for n in BOUNDS_NAMES):
+            bounds = [float(raw[n]) for n in BOUNDS_NAMES]
     else:
         raise ValueError(f"raw indicators must be a mapping or a DataFrame, got {type(raw)}")
     if not np.all(np.isfinite(x)):
         bad = [n for n, ok in zip(INDICATOR_NAMES, np.all(np.isfinite(x), axis=0)) if not ok]
         raise ValueError(f"indicator(s) {', '.join(bad)} are NaN or infinite")
-    low = np.array([INDICATOR_RANGES[n][0] for n in INDICATOR_NAMES])
-    high = np.array([INDICATOR_RANGES[n][1] for n in INDICATOR_NAMES])
+    low, high = indicator_ranges(camera_normalisation, bounds)
+    if low.shape[0] not in (1, x.shape[0]):
+        raise ValueError(f"{low.shape[0]} bounding boxes for {x.shape[0]} rows of indicators")
     # Values near the float64 limits overflow to +-inf here; they are clipped and flagged
     with np.errstate(over="ignore", invalid="ignore"):
         scaled = (x - low) / (high - low)
@@ -193,10 +275,22 @@ def normalise_indicators(raw):
     return result
 
 
-def indicator_table(scene: Scene, cameras: Sequence[Camera]) -> pd.DataFrame:
-    """One row per camera: ``camera`` (its index), the 17 raw indicators, their 17
-    normalised twins and the 17 clipping flags."""
+def scene_bounds(scene: Scene) -> dict[str, float]:
+    """The scene's bounding box as the :data:`BOUNDS_NAMES` entries."""
+    lo, hi = np.asarray(scene.bounds, dtype=np.float64)
+    return dict(zip(BOUNDS_NAMES, (*lo.tolist(), *hi.tolist())))
+
+
+def indicator_table(scene: Scene, cameras: Sequence[Camera],
+                    camera_normalisation: str = DEFAULT_CAMERA_NORMALISATION) -> pd.DataFrame:
+    """One row per camera: ``camera`` (its index), the 17 raw indicators, the scene's
+    bounding box (:data:`BOUNDS_NAMES`), ``camera_normalisation``, the 17 normalised
+    indicators and the 17 clipping flags."""
+    _check_normalisation(camera_normalisation)
     rows = [compute_indicators(scene, c) for c in cameras]
     raw = pd.DataFrame(rows, columns=list(INDICATOR_NAMES))
     raw.insert(0, "camera", np.arange(len(rows), dtype=np.int64))
-    return pd.concat([raw, normalise_indicators(raw)], axis=1)
+    for name, value in scene_bounds(scene).items():
+        raw[name] = value
+    raw["camera_normalisation"] = camera_normalisation
+    return pd.concat([raw, normalise_indicators(raw, camera_normalisation)], axis=1)

@@ -264,11 +264,14 @@ def trace_path(out: str | os.PathLike, scene: str, objective: str, camera: int) 
 
 
 def camera_indicators(scene, camera) -> dict[str, float]:
-    """The 17 Table 2 indicators of a camera and their normalised twins (``norm_<name>``)."""
-    from bvhtune.scene.indicators import INDICATOR_NAMES, compute_indicators, normalise_indicators
+    """The 17 Table 2 indicators of a camera and their normalised twins (``norm_<name>``,
+    with the default camera normalisation; the evaluation takes its states from the
+    indicators stage's tables, which follow the profile)."""
+    from bvhtune.scene.indicators import (INDICATOR_NAMES, compute_indicators,
+                                          normalise_indicators, scene_bounds)
 
     raw = compute_indicators(scene, camera)
-    norm = normalise_indicators(raw)
+    norm = normalise_indicators({**raw, **scene_bounds(scene)})
     out = {name: float(raw[name]) for name in INDICATOR_NAMES}
     out.update({f"norm_{name}": float(norm[f"norm_{name}"]) for name in INDICATOR_NAMES})
     return out
