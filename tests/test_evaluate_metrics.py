@@ -12,8 +12,10 @@ from bvhtune.evaluate.metrics import (
     BREAK_EVEN_LIMIT,
     break_even,
     break_even_class,
+    break_even_on_curve,
     converged_speedups,
     geometric_mean,
+    late_best_share,
     predictor_metrics,
     summarise,
     summarise_converged,
@@ -214,3 +216,62 @@ def test_model_summary():
     assert summary.loc["rbf", "oracle_agreement"] == pytest.approx(0.85)
     assert summary.loc["rbf", "splits"] == 2
     assert summary.loc["nearest", "memory_bytes"] == 300
+
+
+def test_a_search_cheaper_than_the_predictor_breaks_even_on_its_real_curve():
+    """Search renders 10, 8, 8, 12 (T = 38, roofline 8) against a prediction of 10: the
+    extrapolation would say n* = (38 - 32) / (10 - 8) = 3, but the real cumulative curves
+    (0, 10, 18, 26, 38 against 0, 10, 20, 30, 40) last met at iteration 1."""
+    searches = pd.DataFrame(_search("s", 0, "render_time", [
+        _measurement(1.0, 10.0), _measurement(1.0, 8.0), _measurement(1.0, 8.0),
+        _measurement(1.0, 12.0)]))
+    recommended = pd.DataFrame([{"scene": "s", "camera": 0, **_measurement(1.0, 10.0)}])
+    predictions = pd.DataFrame([
+        _prediction(0, "nearest", "render_time", _measurement(1.0, 10.0)),
+        _prediction(0, "rbf", "render_time", _measurement(1.0, 9.0)),  # T > N t_p: after N
+    ])
+    m = predictor_metrics(predictions, searches, recommended).set_index("predictor")
+    assert float(break_even(38.0, 4, 8.0, 10.0)) == pytest.approx(3.0)
+    assert m.loc["nearest", "break_even"] == pytest.approx(1.0)
+    assert m.loc["nearest", "break_even_method"] == "search"
+    assert m.loc["nearest", "break_even_class"] == "break_even"
+    assert m.loc["rbf", "break_even"] == pytest.approx((38 - 32) / (9 - 8))
+    assert m.loc["rbf", "break_even_method"] == "extrapolated"
+
+
+def test_the_crossing_on_the_curve_is_interpolated_and_is_the_last():
+    # 0, 10, 30, 38, 44 against 0, 12, 24, 36, 48: ahead from 3 on; crossing in (3, 4)
+    assert break_even_on_curve([10, 20, 8, 6], 12.0) == pytest.approx(3 + 2 / (2 + 4))
+    # a search below the predictor from its first iteration breaks even at 0
+    assert break_even_on_curve([5, 5, 5], 6.0) == 0.0
+    # a search that ends above the predictor: the crossing is after N
+    assert break_even_on_curve([10, 10], 9.0) == 2.0
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        times = rng.uniform(1, 3, size=12)
+        t_p = rng.uniform(times.min(), times.mean())
+        if times.sum() >= 12 * t_p:
+            continue
+        n = break_even_on_curve(times, t_p)
+        k = int(np.floor(n))
+        cumulative = np.concatenate([[0.0], np.cumsum(times)])
+        at_n = cumulative[k] + (n - k) * (times[k] if k < 12 else 0.0)
+        assert at_n == pytest.approx(n * t_p)  # on both curves
+        later = np.arange(k + 1, 13)
+        assert np.all(cumulative[later] < later * t_p)  # and the search stays ahead after
+
+
+def test_convergence_counts_the_searches_whose_best_came_last():
+    """Two 10-iteration searches: one finds its best (2) at iteration 3 and repeats it, the
+    other at iteration 9, the last 10%; ties go to the first occurrence."""
+    first = [_measurement(1.0, v) for v in (5, 4, 3, 2, 2, 2, 2, 2, 2, 2)]
+    last = [_measurement(1.0, v) for v in (5, 4, 4, 4, 4, 4, 4, 4, 4, 1)]
+    searches = pd.DataFrame(_search("s", 0, "render_time", first) + _search("s", 1, "render_time", last))
+    recommended = pd.DataFrame([{"scene": "s", "camera": c, **_measurement(1.0, 5.0)} for c in (0, 1)])
+    fig4 = converged_speedups(searches, recommended).set_index("camera")
+    assert fig4.loc[0, "best_iteration"] == 3 and fig4.loc[1, "best_iteration"] == 9
+    share = late_best_share(fig4.reset_index()).iloc[0]
+    assert (share["searches"], share["late"], share["share"]) == (2, 1, 0.5)
+    # the last quarter: round(2.5) = 2 iterations (8 and 9), so still one
+    assert late_best_share(fig4.reset_index(), 0.25).iloc[0]["late"] == 1
+    assert late_best_share(fig4.reset_index(), 0.7).iloc[0]["late"] == 2

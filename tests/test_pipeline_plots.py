@@ -169,13 +169,53 @@ def test_comparison_rows_put_ours_beside_every_paper_number():
     assert car["paper"] == "1.02–1.04"
     nn = by_result["Geo-mean speedup over the search, nearest neighbour, render time"]
     assert (nn["paper"], nn["ours"]) == ("1.05", "1.07")
-    best = by_result["Best geo-mean overhead reduction over the scenes, RBF, total time "
-                     "(paper: gallery)"]
+    best = by_result["Best geo-mean overhead reduction over the scenes, "
+                     "1 − (G(1+o_p) − 1)/(G(1+o_s) − 1), RBF, total time (paper: gallery)"]
     assert (best["paper"], best["ours"]) == ("53.4%", "80.0% (car)")  # the best scene, not "all"
     excluded = [r for r in rows if r["result"].startswith("Fig. 8 points excluded")][0]
     assert excluded["ours"] == "8 = 6 + 2 (of 20)"
     # every paper number except the Fig. 4 range (one row per scene) has exactly one row
     assert len(rows) == len(PAPER_NUMBERS) - 2 + 2
+    assert not any(r["ours"].endswith(("†", "‡")) for r in rows)  # no run given, no marks
+
+
+def test_comparison_table_says_what_it_compares():
+    table = _summary_table()
+    table["median_overhead_reduction"] = 0.25
+    ours = {"iterations": 40, "cameras": 20, "splits": 5}
+    rows = summary.comparison_rows(table, _converged_table(), ours)
+    assert [(r["result"], r["paper"], r["ours"]) for r in rows[:3]] == [
+        ("Iterations per search N", "80", "40"), ("Cameras per scene", "100", "20"),
+        ("Random 80/20 splits", "15", "5")]
+    by_result = {r["result"]: r for r in rows}
+    # N differs: what depends on N directly is marked †, through the roofline ‡
+    assert by_result["Geo-mean speedup over the search, nearest neighbour, render time"][
+        "ours"] == "1.07 †"
+    assert by_result["Geo-mean fraction of the roofline, RBF, total time"]["ours"] == "90.0% ‡"
+    best = [r for r in rows if r["result"].startswith("Best geo-mean overhead reduction")
+            and "RBF, total time" in r["result"]][0]
+    assert "1 − (G(1+o_p) − 1)/(G(1+o_s) − 1)" in best["result"]
+    assert best["ours"] == "80.0% (car); per-row median there 25.0% †"
+    assert all(r["ours"].endswith(("†", "‡")) for r in rows[3:])
+    # the paper's N: the same numbers, unmarked
+    same = summary.comparison_rows(table, _converged_table(), {**ours, "iterations": 80})
+    assert not any(r["ours"].endswith(("†", "‡")) for r in same)
+    assert same[0]["ours"] == "80"
+
+
+def test_run_size_and_convergence_line_from_the_metrics_tables():
+    speedups = pd.DataFrame({"scene": ["a"] * 4 + ["b"] * 4, "camera": [0, 1, 2, 3] * 2,
+                             "objective": "render_time", "n_iterations": 20,
+                             "best_iteration": [19, 18, 17, 3, 0, 5, 10, 19]})
+    assert summary.run_size(speedups, {"splits": 7}) == {"iterations": 20, "cameras": 4,
+                                                         "splits": 7}
+    # the last 10% of 20 iterations are 18 and 19: 3 of 8 searches
+    line = summary.convergence_line(speedups)
+    assert "37.5% of the render time searches (3 of 8)" in line and "last 10%" in line
+    uneven = speedups.copy()
+    uneven.loc[0, "n_iterations"] = 30
+    assert summary.run_size(uneven.iloc[1:], {})["cameras"] == "3–4"
+    assert summary.run_size(uneven, {})["iterations"] == "20–30"
 
 
 def test_paper_numbers_are_the_papers():

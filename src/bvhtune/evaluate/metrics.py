@@ -35,14 +35,19 @@ Metrics (one row per scene, split, camera, predictor and objective unless noted)
   (G(1 + o_s) - 1)`` with G the geometric mean over the group: the geometric mean is taken
   of the positive time ratios ``1 + o`` (a per-row reduction can be negative and an
   overhead can be exactly 0, neither of which has a geometric mean).
-* **Break-even** (Fig. 8): the iteration at which the cumulative-time curves cross — the
-  search continuing with its best configuration after its N iterations,
-  ``C_s(n) = T + (n - N) t_roof``, against the predictor's ``C_p(n) = n t_p``:
-  ``n* = (T - N t_roof) / (t_p - t_roof)``.  Classes, counted separately as in §5.2.2:
-  ``predictor_better`` (t_p < t_roof: n* is negative), ``parallel`` (n* > 10000, including
-  t_p = t_roof where the curves never cross) and ``break_even`` (the plotted points).
-  n* below N means the search's cumulative time was already below the predictor's when
-  the search ended.
+* **Break-even** (Fig. 8): "the iteration number in which the curves of the cumulative
+  times intersect" (§5.2.2).  The search's curve is its real cumulative time
+  ``C_s(n) = t_0 + ... + t_(n-1)`` for n <= N, linear between iterations, and after its N
+  iterations the search continues with its best configuration, ``C_s(n) = T + (n - N)
+  t_roof``; the predictor's is ``C_p(n) = n t_p``.  The break-even is the last crossing,
+  after which the search stays ahead.  When the search over N frames costs more than the
+  predictor (T >= N t_p) the curves cross after N, at the extrapolated
+  ``n* = (T - N t_roof) / (t_p - t_roof)`` (``break_even_method = "extrapolated"``); when it
+  costs less (n* < N) they last crossed during the search, and that crossing is read off
+  the real curves (``"search"``), not extrapolated.  Classes, counted separately as in
+  §5.2.2: ``predictor_better`` (t_p < t_roof: n* is negative, extrapolated), ``parallel``
+  (n* > 10000, including t_p = t_roof where the curves never cross) and ``break_even``
+  (the plotted points).
 
 **Infeasible configurations.**  A configuration Embree cannot build renders no frame with
 it; the frame falls back to the recommended configuration: an infeasible search iteration
@@ -65,10 +70,13 @@ __all__ = [
     "BREAK_EVEN_LIMIT",
     "break_even",
     "break_even_class",
+    "break_even_on_curve",
     "converged_speedups",
     "geometric_mean",
+    "late_best_share",
     "predictor_metrics",
     "search_summary",
+    "search_times",
     "summarise",
     "summarise_converged",
     "summarise_models",
@@ -104,6 +112,25 @@ def break_even(search_time, n_iterations, roofline_value, predicted_value) -> np
     return np.where(gap == 0, np.inf, n)
 
 
+def break_even_on_curve(times, predicted_value) -> float:
+    """The last crossing of the search's real cumulative curve with ``n t_p`` (Fig. 8).
+
+    ``times`` are the search's per-iteration times t_0 .. t_(N-1) (an infeasible iteration
+    already replaced by its fallback).  Both curves start at 0; the result is the largest
+    n in [0, N] where ``C_s(n) >= n t_p``, interpolated linearly between iterations.  Meant
+    for a search that ends below the predictor (``sum(times) < N t_p``); otherwise the
+    crossing lies after N and this returns N.
+    """
+    t = np.asarray(times, dtype=np.float64)
+    steps = np.arange(t.size + 1, dtype=np.float64)
+    gap = np.concatenate([[0.0], np.cumsum(t)]) - steps * float(predicted_value)
+    ahead = np.flatnonzero(gap >= 0)
+    k = int(ahead[-1])  # gap[0] = 0, so there is one
+    if k == t.size:
+        return float(k)
+    return float(k + gap[k] / (gap[k] - gap[k + 1]))
+
+
 def break_even_class(roofline_value, predicted_value, break_even_point) -> np.ndarray:
     """``predictor_better`` / ``parallel`` / ``break_even`` for each point (§5.2.2)."""
     t_roof = np.asarray(roofline_value, dtype=np.float64)
@@ -126,12 +153,9 @@ def _recommended_values(recommended: pd.DataFrame, objectives) -> pd.DataFrame:
     return pd.concat(rows, ignore_index=True)
 
 
-def search_summary(searches: pd.DataFrame, recommended: pd.DataFrame) -> pd.DataFrame:
-    """Per (scene, camera, objective): N, T, t_roof, t_rec and the infeasible count.
-
-    ``searches`` has ``scene, camera, objective, iteration, feasible, value`` (the value
-    under the row's own objective); ``recommended`` the measurement columns.
-    """
+def search_times(searches: pd.DataFrame, recommended: pd.DataFrame) -> pd.DataFrame:
+    """``searches`` with ``recommended_value``, ``time`` (the frame's time: the value, or the
+    recommended configuration's for an infeasible iteration) and ``feasible_value``."""
     searches = searches.copy()
     searches["feasible"] = searches["feasible"].astype(bool)
     rec = _recommended_values(recommended, sorted(searches["objective"].unique()))
@@ -146,6 +170,16 @@ def search_summary(searches: pd.DataFrame, recommended: pd.DataFrame) -> pd.Data
     # an infeasible iteration renders its frame with the recommended configuration
     searches["time"] = np.where(searches["feasible"], searches["value"], searches["recommended_value"])
     searches["feasible_value"] = searches["value"].where(searches["feasible"])
+    return searches
+
+
+def search_summary(searches: pd.DataFrame, recommended: pd.DataFrame) -> pd.DataFrame:
+    """Per (scene, camera, objective): N, T, t_roof, t_rec and the infeasible count.
+
+    ``searches`` has ``scene, camera, objective, iteration, feasible, value`` (the value
+    under the row's own objective); ``recommended`` the measurement columns.
+    """
+    searches = search_times(searches, recommended)
     grouped = searches.groupby(_KEY, sort=True)
     out = pd.DataFrame({
         "n_iterations": grouped["iteration"].count(),
@@ -158,12 +192,39 @@ def search_summary(searches: pd.DataFrame, recommended: pd.DataFrame) -> pd.Data
 
 
 def converged_speedups(searches: pd.DataFrame, recommended: pd.DataFrame) -> pd.DataFrame:
-    """Fig. 4: speedup t_rec / t_roof of the converged configuration, per camera and objective."""
+    """Fig. 4: speedup t_rec / t_roof of the converged configuration, per camera and objective.
+
+    ``best_iteration`` is the first iteration that reached t_roof: a search whose best came
+    late (e.g. in its last 10%, :func:`late_best_share`) had not converged.
+    """
     summary = search_summary(searches, recommended)
     out = summary.loc[:, [*_KEY, "n_iterations", "recommended_value", "roofline_value"]].copy()
     out = out.rename(columns={"roofline_value": "converged_value"})
     out["speedup"] = out["recommended_value"] / out["converged_value"]
+    times = search_times(searches, recommended)
+    times = times[np.isfinite(times["feasible_value"])]
+    first = times.sort_values([*_KEY, "feasible_value", "iteration"], kind="mergesort") \
+        .groupby(_KEY, sort=True).head(1).loc[:, [*_KEY, "iteration"]] \
+        .rename(columns={"iteration": "best_iteration"})
+    out = out.merge(first, on=_KEY, how="left", validate="one_to_one")
     return out
+
+
+def late_best_share(speedups: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+    """Per objective: how many searches found their best in the last ``fraction`` of their
+    iterations (``best_iteration >= N - max(1, round(fraction N))``; 0-based iterations).
+
+    §5.2.1 chose 80 iterations as "sufficient for the search to converge"; a large share
+    here says the run's N was not.  Columns ``objective, searches, late, share``.
+    """
+    rows = []
+    for objective, g in speedups.groupby("objective", sort=True):
+        n = g["n_iterations"].to_numpy(dtype=np.float64)
+        tail = np.maximum(1.0, np.round(fraction * n))
+        late = g["best_iteration"].to_numpy(dtype=np.float64) >= n - tail
+        rows.append({"objective": objective, "searches": int(len(g)), "late": int(late.sum()),
+                     "share": float(late.mean()) if len(g) else float("nan")})
+    return pd.DataFrame(rows, columns=["objective", "searches", "late", "share"])
 
 
 def predictor_metrics(predictions: pd.DataFrame, searches: pd.DataFrame,
@@ -203,7 +264,19 @@ def predictor_metrics(predictions: pd.DataFrame, searches: pd.DataFrame,
         p["overhead_reduction"] = np.where(o_s > 0, 1.0 - o_p / o_s, np.nan)
 
     n_star = break_even(T, N, t_roof, t_p)
+    # n* < N: the curves last crossed during the search; read that crossing off them
+    within = np.flatnonzero((t_p > t_roof) & (n_star < N))
+    method = np.full(len(p), "extrapolated", dtype=object)
+    if within.size:
+        times = search_times(searches, recommended).sort_values([*_KEY, "iteration"])
+        curves = {key: g["time"].to_numpy(dtype=np.float64)
+                  for key, g in times.groupby(_KEY, sort=False)}
+        keys = p.loc[:, _KEY].to_numpy()
+        for i in within:
+            n_star[i] = break_even_on_curve(curves[tuple(keys[i])], t_p[i])
+        method[within] = "search"
     p["break_even"] = n_star
+    p["break_even_method"] = method
     p["break_even_class"] = break_even_class(t_roof, t_p, n_star)
 
     columns = ["scene", "split", "camera", "predictor", "objective", "n_iterations",
@@ -211,7 +284,7 @@ def predictor_metrics(predictions: pd.DataFrame, searches: pd.DataFrame,
                "predicted_value", "prediction_feasible", "prediction_source", "predictor_time",
                "speedup_over_search", "roofline_fraction", "virtual_best_value",
                "search_overhead", "predictor_overhead", "overhead_reduction", "break_even",
-               "break_even_class"]
+               "break_even_method", "break_even_class"]
     return p.loc[:, columns].sort_values(["objective", "predictor", "scene", "split", "camera"]) \
         .reset_index(drop=True)
 

@@ -40,6 +40,8 @@ from bvhtune.plots.paper import PAPER_MACHINE, PAPER_NUMBERS
 __all__ = [
     "PACKAGES",
     "comparison_rows",
+    "convergence_line",
+    "run_size",
     "embree_version",
     "machine_info",
     "read_benchmarks",
@@ -171,9 +173,49 @@ def _median_speedup(converged: pd.DataFrame, objective: str, scene: str) -> floa
     return float(rows["median_speedup"].iloc[0]) if len(rows) else float("nan")
 
 
-def comparison_rows(summary: pd.DataFrame, converged: pd.DataFrame) -> list[dict[str, str]]:
-    """The rows of the main table: result, section, the paper's value, ours."""
+#: the paper's run (§5.2.1): 80 iterations per search, 100 cameras per scene, 15 splits
+PAPER_RUN = {"iterations": 80, "cameras": 100, "splits": 15}
+#: which paper numbers depend on the iterations per search N: directly (through T / N, the
+#: search's accumulated time, †) or through the best configuration found in N iterations (‡)
+N_DEPENDENCE = {"geomean_speedup_over_search": "†", "best_overhead_reduction": "†",
+                "mean_break_even": "†", "break_even_excluded": "†",
+                "converged_median_speedup": "‡", "geomean_roofline_fraction": "‡"}
+OVERHEAD_FORMULA = "1 − (G(1+o_p) − 1)/(G(1+o_s) − 1)"
+
+
+def run_size(converged_speedups: pd.DataFrame, info: dict) -> dict[str, Any]:
+    """N (iterations per search), cameras per scene and splits of a run, from the metrics'
+    ``converged_speedups.csv`` and ``evaluation.json``; a quantity that varies is a range."""
+    def span(values) -> Any:
+        values = sorted({int(v) for v in values})
+        if not values:
+            return None
+        return values[0] if len(values) == 1 else f"{values[0]}–{values[-1]}"
+
+    cameras = converged_speedups.groupby(["scene", "objective"]).size()
+    return {"iterations": span(converged_speedups["n_iterations"]),
+            "cameras": span(cameras.to_numpy()), "splits": info.get("splits")}
+
+
+def comparison_rows(summary: pd.DataFrame, converged: pd.DataFrame,
+                    run: dict | None = None) -> list[dict[str, str]]:
+    """The rows of the main table: result, section, the paper's value, ours.
+
+    With ``run`` (:func:`run_size`) the table starts with the run's N, cameras and splits
+    beside the paper's, and when N differs from the paper's 80 the values that depend on
+    N are marked (:data:`N_DEPENDENCE`).
+    """
     rows: list[dict[str, str]] = []
+    mark_n = run is not None and run.get("iterations") != PAPER_RUN["iterations"]
+    if run is not None:
+        for key, label in (("iterations", "Iterations per search N"),
+                           ("cameras", "Cameras per scene"),
+                           ("splits", "Random 80/20 splits")):
+            rows.append({"result": label, "section": "§5.2.1", "paper": str(PAPER_RUN[key]),
+                         "ours": "n/a" if run.get(key) is None else str(run[key])})
+
+    def marked(key: str, text: str) -> str:
+        return f"{text} {N_DEPENDENCE[key]}" if mark_n and key in N_DEPENDENCE else text
     scenes = [s for s in converged["scene"].unique() if s != "all"]
     objectives = [o for o in ("render_time", "total_time")
                   if (converged["objective"] == o).any()]
@@ -192,7 +234,7 @@ def comparison_rows(summary: pd.DataFrame, converged: pd.DataFrame) -> list[dict
                 rows.append({"result": f"Fig. 4 median speedup of the converged configuration "
                                        f"over the recommended one, {scene}",
                              "section": number.section, "paper": number.text(),
-                             "ours": fig4_ours(scene)})
+                             "ours": marked(number.key, fig4_ours(scene))})
             continue
         objective, predictor = number.objective, number.predictor
         who = _PREDICTOR_NAMES.get(predictor, "")
@@ -206,7 +248,8 @@ def comparison_rows(summary: pd.DataFrame, converged: pd.DataFrame) -> list[dict
             rows.append({"result": f"Fig. 8 points excluded ({what}): negative break-even "
                                    f"(predictor better) + beyond 10000 (parallel)",
                          "section": number.section, "paper": "875 = 845 + 30 (of all points)",
-                         "ours": f"{better + parallel} = {better} + {parallel} (of {total})"})
+                         "ours": marked(number.key,
+                                        f"{better + parallel} = {better} + {parallel} (of {total})")})
             continue
         pooled = _pooled(summary, objective, predictor)
         if pooled is None:
@@ -223,13 +266,17 @@ def comparison_rows(summary: pd.DataFrame, converged: pd.DataFrame) -> list[dict
                                 & (summary["predictor"] == predictor)
                                 & (summary["scene"] != "all")]
             per_scene = per_scene[per_scene["geomean_overhead_reduction"].notna()]
-            result = f"Best geo-mean overhead reduction over the scenes, {who}, {what}"
+            result = (f"Best geo-mean overhead reduction over the scenes, "
+                      f"{OVERHEAD_FORMULA}, {who}, {what}")
             if per_scene.empty:
                 ours = "n/a"
             else:
                 best = per_scene.loc[per_scene["geomean_overhead_reduction"].idxmax()]
                 ours = (f"{_fmt(best['geomean_overhead_reduction'], percent=True)} "
                         f"({best['scene']})")
+                if "median_overhead_reduction" in best.index:
+                    ours += (f"; per-row median there "
+                             f"{_fmt(best['median_overhead_reduction'], percent=True)}")
             if number.scene:
                 result += f" (paper: {number.scene})"
         elif number.key == "mean_break_even":
@@ -239,8 +286,23 @@ def comparison_rows(summary: pd.DataFrame, converged: pd.DataFrame) -> list[dict
         else:  # pragma: no cover - a new paper number needs a row here
             raise ValueError(f"no summary row for paper number {number.key!r}")
         rows.append({"result": result, "section": number.section,
-                     "paper": number.text(percent=percent), "ours": ours})
+                     "paper": number.text(percent=percent), "ours": marked(number.key, ours)})
     return rows
+
+
+def convergence_line(speedups: pd.DataFrame, fraction: float = 0.1) -> str:
+    """One sentence: the share of searches whose best came in their last ``fraction`` of
+    iterations, per objective (:func:`bvhtune.evaluate.metrics.late_best_share`)."""
+    from bvhtune.evaluate.metrics import late_best_share
+
+    if "best_iteration" not in speedups.columns:
+        return ""
+    parts = [f"{_fmt(r['share'], percent=True)} of the {_OBJECTIVE_NAMES.get(r['objective'], r['objective'])} "
+             f"searches ({r['late']} of {r['searches']})"
+             for r in late_best_share(speedups, fraction).to_dict("records")]
+    return (f"Convergence: {' and '.join(parts)} found their best configuration in the last "
+            f"{100 * fraction:.0f}% of their iterations; the paper chose 80 iterations as "
+            "\"sufficient for the search to converge\" (§5.2.1).")
 
 
 def _markdown_table(rows: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str]]) -> str:
@@ -285,7 +347,10 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
     converged = read_table(metrics_dir / "converged_summary.csv",
                            ("objective", "scene", "n", "median_speedup"))
     models = read_table(metrics_dir / "model_summary.csv", ("objective", "predictor"))
+    speedups = read_table(metrics_dir / "converged_speedups.csv",
+                          ("scene", "camera", "objective", "n_iterations"))
     info = _read_json(Path(evaluation))
+    run = run_size(speedups, info)
     config_text = Path(config).read_text() if config else None
     profile = None
     if config_text:
@@ -306,9 +371,20 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
             "given.", ""]
 
     out += ["## Our numbers beside the paper's", ""]
-    out.append(_markdown_table(comparison_rows(summary, converged),
+    out.append(_markdown_table(comparison_rows(summary, converged, run),
                                [("result", "Result"), ("section", "Paper §"),
                                 ("paper", "Paper"), ("ours", "Ours")]))
+    if run["iterations"] != PAPER_RUN["iterations"]:
+        out += ["", f"This run's searches have N = {run['iterations']} iterations, the paper's "
+                f"{PAPER_RUN['iterations']}: values marked † depend on N directly (the search's "
+                "accumulated time T over N frames), values marked ‡ through the best "
+                f"configuration found in N iterations, so they compare unlike runs."]
+    line = convergence_line(speedups)
+    if line:
+        out += ["", line]
+    out += ["", f"Overhead reduction: o_s = T/(N·t*) − 1 and o_p = t_p/t* − 1 against the virtual "
+            f"baseline t* (§5.2.2); the geo-mean reduction is {OVERHEAD_FORMULA} with G the "
+            "geometric mean over the group, the per-row median the median of 1 − o_p/o_s."]
     out += ["", "The paper measured on " + f"{PAPER_MACHINE['cpu']}, "
             f"{PAPER_MACHINE['hardware_threads']} hardware threads, {PAPER_MACHINE['memory']} "
             f"RAM ({PAPER_MACHINE['section']}), with the original scenes; timings here depend "
@@ -319,8 +395,10 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
             "Geometric means over the validation cameras of every split; break-even over the "
             "plotted points (the excluded counted separately).", ""]
     columns = ["objective", "predictor", "scene", "n", "geomean_speedup_over_search",
-               "geomean_roofline_fraction", "geomean_overhead_reduction", "break_even_mean",
-               "n_break_even", "n_predictor_better", "n_parallel"]
+               "geomean_roofline_fraction", "geomean_overhead_reduction",
+               *(["median_overhead_reduction"] if "median_overhead_reduction" in summary.columns
+                 else []),
+               "break_even_mean", "n_break_even", "n_predictor_better", "n_parallel"]
     out += [_frame_table(summary.loc[:, columns]), ""]
     out += ["Fig. 4, the converged configuration over the recommended one per camera:", ""]
     out += [_frame_table(converged), ""]
@@ -337,6 +415,8 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
               ("trace files (one search each)", info.get("trace_files")),
               ("splits (train fraction)", f"{info.get('splits')} ({info.get('train_fraction')})"),
               ("split seeds", ", ".join(str(s) for s in info.get("split_seeds", []))),
+              ("camera normalisation of the states", info.get("camera_normalisation",
+                                                              "not recorded")),
               ("predictions", info.get("predictions")),
               ("... taken from the traces", info.get("reused_from_traces")),
               ("... measured (rendered / from the cache)",
