@@ -4,6 +4,7 @@ on the BVH configuration."""
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 
@@ -346,6 +347,7 @@ def test_image_does_not_depend_on_the_configuration():
     session = RenderSession(scene, 32, 24, seed=2)
     reference = session.render_progressive(RECOMMENDED, MIXED_CAMERA, 2)
     work = {(reference.node_visits, reference.triangle_tests)}
+    tree_work = {_tree(RECOMMENDED): {(reference.node_visits, reference.triangle_tests)}}
     for config in CONFIGS:
         result = session.render_progressive(config, MIXED_CAMERA, 2)
         assert result.rays == reference.rays or config.robust, config
@@ -355,4 +357,15 @@ def test_image_does_not_depend_on_the_configuration():
             close = np.isclose(result.image, reference.image, rtol=1e-12, atol=1e-14)
             assert np.mean(~close.all(axis=2)) <= 0.01, config
         work.add((result.node_visits, result.triangle_tests))
-    assert len(work) >= len(CONFIGS) - 2   # the trees really differ
+        tree_work.setdefault(_tree(config), set()).add((result.node_visits, result.triangle_tests))
+    # robust changes only the triangle test and compact only the leaf storage: the same tree
+    # is traversed the same way (the box test is the same conservative test in both modes)
+    assert all(len(w) == 1 for w in tree_work.values()), tree_work
+    # the trees really differ (quality 3 splits nothing here, and leaves of <= 4 triangles
+    # are what BVH4 builds anyway)
+    assert len(work) >= len(tree_work) - 2
+
+
+def _tree(config):
+    """The configuration without the flags that do not change the tree."""
+    return json.dumps({**config.to_dict(), "robust": False, "compact": False}, sort_keys=True)

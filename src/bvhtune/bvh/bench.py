@@ -1,13 +1,33 @@
 """``bench-trace``: our builder and traversal against Embree's own, measured in the same run.
 
-Speed is shown as ratios against a reference measured in the same process on the same rays
-(the machine is shared and noisy, so medians of repeats are quoted and every raw repeat is
-kept).  JIT compilation and a warm-up run happen before any timing.
+Speed is shown as ratios against references measured in the same process on the same rays.
+The machine is shared and noisy, so:
 
-* rays: ``trace_closest`` kernel on ``threads`` numba threads against embreex's
-  ``EmbreeScene.run`` (one thread, ``rtcIntersect1`` per ray) on the same incoherent rays;
-* build: ``build_bvh`` (rtcBuildBVH with numba callbacks + flattening) against Embree's own
-  ``rtcCommitScene`` at the same build quality, on a device with the same thread count.
+* JIT compilation and a warm-up run of every runner happen before any timing;
+* the runners (embreex robust, embreex non-robust, our kernel on the configuration's tree,
+  our kernel on the embree-like tree) are interleaved in rounds, in a rotated order each
+  round, so that a load change hits all of them alike;
+* each call is timed by the CPU time of this process (``time.process_time``; one thread
+  each side, so other processes' time slices are not counted) and by wall time; medians of
+  the rounds are quoted and every raw repeat is kept.
+
+Records:
+
+* ``ratio``: embreex (its default scene, robust mode, ``rtcIntersect1`` per ray, one
+  thread) over ``trace_closest`` on the configuration's tree (one numba thread), same rays;
+  ``ratio_nonrobust`` the same against embreex's non-robust scene;
+* ``kernel_ratio``: the same, with our kernel on the *embree-like* tree at the same
+  branching factor (``EMBREE_LIKE``: leaves of about four triangles, as Embree's own scene
+  builder makes), which separates the kernel's speed from the tree's;
+* ``tie_fraction``: rays where we hit another triangle than Embree at the same distance
+  (within 1e-4 relative: coplanar duplicates, shared edges), ``disagree_fraction`` every
+  other difference (a different triangle or distance, or a hit against a miss);
+* build: ``build_bvh`` (rtcBuildBVH with numba callbacks + flattening + node packing)
+  against Embree's own ``rtcCommitScene`` at the same build quality, on a device with the
+  same thread count, for the configuration and for the embree-like tree.
+
+Rays (:func:`incoherent_rays`) start anywhere in the mesh's bounding box grown by a tenth of
+its diagonal on every side, so that a flat mesh is not traced by rays lying in its plane.
 """
 
 from __future__ import annotations
@@ -31,14 +51,28 @@ from .embree_api import (
 from .flat import bvh_nbytes, bvh_stats
 from .traverse import trace_closest
 
-__all__ = ["incoherent_rays", "embree_commit_seconds", "bench_trace"]
+__all__ = ["EMBREE_LIKE", "incoherent_rays", "embree_commit_seconds", "compare_hits",
+           "bench_trace"]
+
+#: the tree Embree's own scene builder makes (leaves of about four triangles), at any width
+EMBREE_LIKE = {"sahBlockSize": 4, "minLeafSize": 4, "maxLeafSize": 16}
+#: relative distance within which two hits on different triangles count as a tie
+TIE_RTOL = 1e-4
+#: the ray origins' box is the mesh's grown by this fraction of its diagonal on every side
+RAY_BOX_MARGIN = 0.1
 
 
 def incoherent_rays(vertices: np.ndarray, n: int, seed: int = 0):
-    """Rays from random points inside the mesh's bounding box in uniformly random directions."""
+    """Rays from random points in the mesh's bounding box, grown by ``RAY_BOX_MARGIN`` of
+    its diagonal on every side (so never all in the plane of a flat mesh), in uniformly
+    random directions."""
     rng = np.random.default_rng(seed)
     lo = vertices.min(axis=0).astype(np.float64)
     hi = vertices.max(axis=0).astype(np.float64)
+    margin = RAY_BOX_MARGIN * float(np.linalg.norm(hi - lo))
+    if margin == 0.0:  # a single point: any positive scale
+        margin = RAY_BOX_MARGIN * max(1.0, float(np.abs(lo).max()))
+    lo, hi = lo - margin, hi + margin
     origins = lo + rng.random((n, 3)) * (hi - lo)
     directions = rng.normal(size=(n, 3))
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
@@ -46,7 +80,12 @@ def incoherent_rays(vertices: np.ndarray, n: int, seed: int = 0):
 
 
 def embree_commit_seconds(vertices, triangles, config: BuildConfig, threads=None) -> float:
-    """Time of Embree's own scene build (rtcCommitScene) at the configuration's quality."""
+    """Wall time of Embree's own scene build (rtcCommitScene) at the configuration's quality."""
+    return _embree_commit(vertices, triangles, config, threads, (time.perf_counter,))[0]
+
+
+def _embree_commit(vertices, triangles, config: BuildConfig, threads, clocks) -> list:
+    """rtcCommitScene at the configuration's quality and flags, timed by each of ``clocks``."""
     device = get_device(threads)
     lib = device.lib
     vertices = np.ascontiguousarray(vertices, np.float32)
@@ -67,12 +106,40 @@ def embree_commit_seconds(vertices, triangles, config: BuildConfig, threads=None
     lib.rtcCommitGeometry(geom)
     lib.rtcAttachGeometry(scene, geom)
     lib.rtcReleaseGeometry(geom)
-    start = time.perf_counter()
+    starts = [clock() for clock in clocks]
     lib.rtcCommitScene(scene)
-    elapsed = time.perf_counter() - start
+    elapsed = [clock() - start for clock, start in zip(clocks, starts)]
     lib.rtcReleaseScene(scene)
     device.raise_if_error("rtcCommitScene")
     return elapsed
+
+
+def compare_hits(ours: dict, ref_prim, ref_t) -> dict:
+    """Split the rays where our closest hit differs from Embree's into ties and the rest.
+
+    A ray agrees when both miss, or both hit the same triangle at distances within
+    ``TIE_RTOL`` relative; it is a tie when both hit different triangles at such distances;
+    every other ray disagrees.
+    """
+    ref_prim = np.asarray(ref_prim).astype(np.int64)
+    ref_prim[ref_prim == 2**32 - 1] = -1
+    ref_t = np.asarray(ref_t, np.float64)
+    prim = np.asarray(ours["prim"], np.int64)
+    both = (prim >= 0) & (ref_prim >= 0)
+    close = np.zeros(len(prim), bool)
+    close[both] = np.isclose(np.asarray(ours["t"])[both], ref_t[both], rtol=TIE_RTOL, atol=0)
+    agree = (prim == ref_prim) & (close | (prim < 0))
+    tie = (prim != ref_prim) & close
+    n = max(1, len(prim))
+    return {"mismatch_fraction": float((~agree).sum() / n), "tie_fraction": float(tie.sum() / n),
+            "disagree_fraction": float((~agree & ~tie).sum() / n),
+            "hit_fraction": float((ref_prim >= 0).sum() / n)}
+
+
+def _timed(fn, clocks):
+    starts = [clock() for clock in clocks]
+    out = fn()
+    return out, [clock() - s for clock, s in zip(clocks, starts)]
 
 
 def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, threads=1, seed=0,
@@ -82,64 +149,97 @@ def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, thread
     from embreex import rtcore_scene
     from embreex.mesh_construction import TriangleMesh
 
+    if n_rays < 1 or repeats < 1 or threads < 1:
+        raise ValueError(f"n_rays, repeats and threads must be >= 1, got {n_rays}, {repeats}, "
+                         f"{threads}")
     vertices = np.ascontiguousarray(vertices, np.float32)
     triangles = np.ascontiguousarray(triangles, np.int32)
     origins, directions = incoherent_rays(vertices, n_rays, seed)
+    o32 = origins.astype(np.float32)
+    d32 = directions.astype(np.float32)
+    embree_like = BuildConfig(**{**BuildConfig().to_dict(), **EMBREE_LIKE,
+                                 "branchingFactor": config.branchingFactor})
+    clocks = (time.process_time, time.perf_counter)
 
-    # Warm-up: compile every kernel and touch every code path before timing
     previous_threads = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
+        # Warm-up: compile every kernel and touch every code path before timing
         bvh = build_bvh(vertices, triangles, config, threads=threads)
-        trace_closest(bvh, origins[:256], directions[:256])
-        embree_scene = rtcore_scene.EmbreeScene()
-        TriangleMesh(embree_scene, vertices[triangles])
-        o32 = origins.astype(np.float32)
-        d32 = directions.astype(np.float32)
-        embree_scene.run(o32[:256], d32[:256], query="INTERSECT", output=1)
+        bvh_like = build_bvh(vertices, triangles, embree_like, threads=threads)
+        scenes = {}
+        for robust in (True, False):
+            scenes[robust] = rtcore_scene.EmbreeScene(robust=robust)
+            TriangleMesh(scenes[robust], vertices[triangles])
+        runners = {
+            "embree_robust": lambda: scenes[True].run(o32, d32, query="INTERSECT", output=1),
+            "embree_nonrobust": lambda: scenes[False].run(o32, d32, query="INTERSECT", output=1),
+            "ours": lambda: trace_closest(bvh, origins, directions),
+            "ours_embree_like": lambda: trace_closest(bvh_like, origins, directions),
+        }
+        results = {name: run() for name, run in runners.items()}
         embree_commit_seconds(vertices, triangles, config, threads)
 
-        build_s, commit_s, ours_s, embree_s = [], [], [], []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            bvh = build_bvh(vertices, triangles, config, threads=threads)
-            build_s.append(time.perf_counter() - start)
-            commit_s.append(embree_commit_seconds(vertices, triangles, config, threads))
-            start = time.perf_counter()
-            ours = trace_closest(bvh, origins, directions)
-            ours_s.append(time.perf_counter() - start)
-            start = time.perf_counter()
-            ref = embree_scene.run(o32, d32, query="INTERSECT", output=1)
-            embree_s.append(time.perf_counter() - start)
+        names = list(runners)
+        cpu = {name: [] for name in names}
+        wall = {name: [] for name in names}
+        builds = {"build": [], "build_embree_like": [], "embree_commit": [],
+                  "embree_commit_embree_like": []}
+        build_wall = {name: [] for name in builds}
+        for rep in range(repeats):
+            for name in names[rep % len(names):] + names[:rep % len(names)]:
+                results[name], (c, w) = _timed(runners[name], clocks)
+                cpu[name].append(c)
+                wall[name].append(w)
+            bvh, (c, w) = _timed(lambda: build_bvh(vertices, triangles, config, threads=threads),
+                                 clocks)
+            builds["build"].append(c)
+            build_wall["build"].append(w)
+            bvh_like, (c, w) = _timed(
+                lambda: build_bvh(vertices, triangles, embree_like, threads=threads), clocks)
+            builds["build_embree_like"].append(c)
+            build_wall["build_embree_like"].append(w)
+            for name, cfg in (("embree_commit", config), ("embree_commit_embree_like", embree_like)):
+                c, w = _embree_commit(vertices, triangles, cfg, threads, clocks)
+                builds[name].append(c)
+                build_wall[name].append(w)
     finally:
         numba.set_num_threads(previous_threads)
 
-    ref_prim = np.asarray(ref["primID"]).astype(np.int64)
-    ref_prim[ref_prim == 2**32 - 1] = -1
-    ref_hit = ref_prim >= 0
-    ours_prim = ours["prim"].astype(np.int64)
-    mismatch = ours_prim != ref_prim
-    both = ref_hit & ~mismatch
-    t_ok = np.isclose(ours["t"][both], np.asarray(ref["tfar"])[both], rtol=1e-4, atol=0)
-    mismatch[np.flatnonzero(both)[~t_ok]] = True
-    med = lambda xs: float(np.median(xs))  # noqa: E731
+    med = {name: float(np.median(x)) for name, x in cpu.items()}
+    med_build = {name: float(np.median(x)) for name, x in builds.items()}
+    ref = results["embree_robust"]
+    ours = results["ours"]
+    agreement = compare_hits(ours, ref["primID"], ref["tfar"])
+    agreement_like = compare_hits(results["ours_embree_like"], ref["primID"], ref["tfar"])
+    mrays = lambda name: n_rays / med[name] / 1e6  # noqa: E731
     return {
         "triangles": int(len(triangles)),
         "rays": int(n_rays),
         "threads": int(threads),
         "config": config.to_dict(),
-        "ours_mrays_per_s": n_rays / med(ours_s) / 1e6,
-        "embree_mrays_per_s": n_rays / med(embree_s) / 1e6,
-        "ratio": med(embree_s) / med(ours_s),
-        "mismatch_fraction": float(mismatch.mean()),
-        "hit_fraction": float(ref_hit.mean()),
-        "build_s": med(build_s),
-        "embree_commit_s": med(commit_s),
-        "build_ratio": med(build_s) / med(commit_s),
+        "embree_like_config": embree_like.to_dict(),
+        "clock": "process CPU time (medians of interleaved rounds); raw wall times kept",
+        "ours_mrays_per_s": mrays("ours"),
+        "ours_embree_like_mrays_per_s": mrays("ours_embree_like"),
+        "embree_mrays_per_s": mrays("embree_robust"),
+        "embree_nonrobust_mrays_per_s": mrays("embree_nonrobust"),
+        "ratio": med["embree_robust"] / med["ours"],
+        "ratio_nonrobust": med["embree_nonrobust"] / med["ours"],
+        "kernel_ratio": med["embree_robust"] / med["ours_embree_like"],
+        "kernel_ratio_nonrobust": med["embree_nonrobust"] / med["ours_embree_like"],
+        **agreement,
+        "embree_like_disagree_fraction": agreement_like["disagree_fraction"],
+        "build_s": med_build["build"],
+        "build_embree_like_s": med_build["build_embree_like"],
+        "embree_commit_s": med_build["embree_commit"],
+        "build_ratio": med_build["build"] / med_build["embree_commit"],
+        "embree_commit_embree_like_s": med_build["embree_commit_embree_like"],
+        "build_ratio_embree_like": (med_build["build_embree_like"]
+                                    / med_build["embree_commit_embree_like"]),
         "bvh_bytes": bvh_nbytes(bvh),
         "node_visits_per_ray": ours["node_visits"] / n_rays,
         "triangle_tests_per_ray": ours["triangle_tests"] / n_rays,
         "tree": {k: v for k, v in bvh_stats(bvh).items() if k != "leaf_size_histogram"},
-        "raw_seconds": {"build": build_s, "embree_commit": commit_s, "ours_trace": ours_s,
-                        "embree_trace": embree_s},
+        "raw_seconds": {"cpu": cpu, "wall": wall, "build_cpu": builds, "build_wall": build_wall},
     }

@@ -30,13 +30,34 @@ def _config(text: str | None):
     return BuildConfig.from_json(text) if text else RECOMMENDED
 
 
+def _scene_mesh(path: str, subdivide: int):
+    """The triangles of a scene file (``--scene``: a stand-in's generated geometry too)."""
+    import trimesh
+
+    from bvhtune.scene.loader import load_scene
+
+    scene = load_scene(path)
+    vertices = np.asarray(scene.vertices, np.float32)
+    triangles = np.asarray(scene.triangles, np.int32)
+    if subdivide:
+        mesh = trimesh.Trimesh(vertices, triangles, process=False)
+        for _ in range(subdivide):
+            mesh = mesh.subdivide()
+        vertices = np.asarray(mesh.vertices, np.float32)
+        triangles = np.asarray(mesh.faces, np.int32)
+    return vertices, triangles
+
+
 def _bench_trace(args) -> int:
     from bvhtune.bvh.bench import bench_trace
 
-    vertices, triangles = _load_mesh(args.mesh, args.subdivide)
+    if args.scene:
+        vertices, triangles = _scene_mesh(args.scene, args.subdivide)
+    else:
+        vertices, triangles = _load_mesh(args.mesh, args.subdivide)
     record = bench_trace(vertices, triangles, _config(args.config), n_rays=args.rays,
                          threads=args.threads, seed=args.seed, repeats=args.repeats)
-    record["mesh"] = str(args.mesh)
+    record["mesh" if args.mesh else "scene"] = str(args.mesh or args.scene)
     record["subdivide"] = args.subdivide
     print(json.dumps(record, indent=None if args.compact_json else 2))
     return 0
@@ -63,7 +84,9 @@ def register(subparsers) -> None:
     """Add this stage's sub-commands to the ``bvhtune`` parser."""
     p = subparsers.add_parser(
         "bench-trace", help="rays/s and build time of the tuned BVH against Embree's own, same run")
-    p.add_argument("--mesh", required=True, help="mesh file (anything trimesh reads)")
+    source = p.add_mutually_exclusive_group(required=True)
+    source.add_argument("--mesh", help="mesh file (anything trimesh reads)")
+    source.add_argument("--scene", help="scene file (scenes/*.yaml): its own triangles")
     p.add_argument("--subdivide", type=arguments.non_negative_int, default=0,
                    help="midpoint-subdivide the mesh K times (x4 triangles each)")
     p.add_argument("--rays", type=arguments.positive_int, default=100_000)

@@ -7,7 +7,8 @@ bounces."
 
 One call of :func:`render_frame` renders one frame: one sample per pixel, every pixel's path
 traced by the tuned BVH's kernels, ``ray_closest_hit`` for path rays and ``ray_any_hit`` for
-shadow rays (the renderer has no intersection code of its own).
+shadow rays (their ``_view`` forms, on a ``bvh_view`` taken once per tile; the renderer has no
+intersection code of its own).
 
 Bounce counting (as pbrt-v4's ``maxdepth``): the camera ray finds the first vertex; at each
 of at most ``max_bounces`` vertices the path samples a light (next-event estimation) and the
@@ -47,7 +48,7 @@ import time
 import numpy as np
 from numba import njit, prange
 
-from bvhtune.bvh.traverse import ray_any_hit, ray_closest_hit
+from bvhtune.bvh.traverse import bvh_view, ray_any_hit_view, ray_closest_hit_view
 
 from .camera import primary_ray
 from .lights import environment_radiance, sample_area_light
@@ -116,9 +117,12 @@ def _record(record, rec_rays, rec_kind, slot, kind, ox, oy, oz, dx, dy, dz, tmin
 
 
 @njit(cache=True)
-def _trace_path(bvh, mats, lights, tri_material, key, ox, oy, oz, dx, dy, dz, max_bounces,
+def _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz, dx, dy, dz, max_bounces,
                 mode, scene_scale, counters, record, rec_rays, rec_kind, rec_base):
-    """Radiance (r, g, b) arriving at the camera along one camera ray (see module docstring)."""
+    """Radiance (r, g, b) arriving at the camera along one camera ray (see module docstring).
+
+    ``view`` is ``bvh_view(bvh)``, taken once per tile: the traversal reads the BVH through it.
+    """
     verts = bvh.vertices
     tris = bvh.triangles
     n_lights = lights.triangles.shape[0]
@@ -132,7 +136,8 @@ def _trace_path(bvh, mats, lights, tri_material, key, ox, oy, oz, dx, dy, dz, ma
         _record(record, rec_rays, rec_kind, slot, RAY_CLOSEST, ox, oy, oz, dx, dy, dz,
                 0.0, np.inf)
         slot += 1
-        t, prim, _u, _v = ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, 0.0, np.inf, counters)
+        t, prim, _u, _v = ray_closest_hit_view(view, ox, oy, oz, dx, dy, dz, 0.0, np.inf,
+                                               counters)
         if prim < 0:
             er, eg, eb = environment_radiance(lights, dy)
             lr += tr * er
@@ -209,7 +214,8 @@ def _trace_path(bvh, mats, lights, tri_material, key, ox, oy, oz, dx, dy, dz, ma
                         _record(record, rec_rays, rec_kind, slot, RAY_SHADOW, sox, soy, soz,
                                 wx, wy, wz, 0.0, tmax)
                         slot += 1
-                        if not ray_any_hit(bvh, sox, soy, soz, wx, wy, wz, 0.0, tmax, counters):
+                        if not ray_any_hit_view(view, sox, soy, soz, wx, wy, wz, 0.0, tmax,
+                                                counters):
                             pdf_light = pdf_area * dist2 / cos_light
                             weight = 1.0
                             if mode == MODE_MIS:
@@ -258,6 +264,7 @@ def _render_tiles(bvh, mats, lights, tri_material, cam, width, height, tile_size
     for i in prange(n_tiles):
         tile = (i * stride) % n_tiles
         counters = tile_counters[tile]
+        view = bvh_view(bvh)
         x0 = (tile % tiles_x) * tile_size
         y0 = (tile // tiles_x) * tile_size
         for py in range(y0, min(y0 + tile_size, height)):
@@ -267,7 +274,7 @@ def _render_tiles(bvh, mats, lights, tri_material, cam, width, height, tile_size
                 ox, oy, oz, dx, dy, dz = primary_ray(
                     cam, width, height, px, py,
                     sample_uniform(key, DIM_PIXEL_X), sample_uniform(key, DIM_PIXEL_Y))
-                r, g, b = _trace_path(bvh, mats, lights, tri_material, key, ox, oy, oz,
+                r, g, b = _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz,
                                       dx, dy, dz, max_bounces, mode, scene_scale, counters,
                                       record, rec_rays, rec_kind, pixel * per_path)
                 image[py, px, 0] = r
