@@ -39,6 +39,7 @@ evaluation:
     epochs: 20
     decay: 0.2
     step: normalised
+    also_step: bounded  # evaluated beside it: the paper's constant α where stable
 timing_resources: {}   # cluster only: e.g. {slurm_extra: "'--exclusive'"} (README)
 estimate:
   probe_iterations: 12

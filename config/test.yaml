@@ -35,6 +35,7 @@ evaluation:
     epochs: 5
     decay: 0.2
     step: normalised
+    also_step: bounded  # evaluated beside it: the paper's constant α where stable
 timing_resources: {}   # cluster only: e.g. {slurm_extra: "'--exclusive'"} (README)
 estimate:
   probe_iterations: 3

@@ -157,3 +157,26 @@ def test_states_from_the_indicator_tables_under_a_chosen_normalisation(baselines
     assert "none_CornellBox-Original.csv" in capsys.readouterr().err
     assert main([*common, "--camera-normalisation", "table2", "--out", str(tmp_path / "x")]) == 2
     assert "--camera-normalisation needs --indicators" in capsys.readouterr().err
+
+
+def test_the_bounded_step_is_evaluated_beside_the_normalised_one(baselines, mesh_dir, tmp_path,
+                                                                 capsys):
+    root = baselines
+    common = ["evaluate", "--traces", str(root / "baseline"), "--splits", "2", "--seed", "3",
+              "--scene-path", str(mesh_dir / "{scene}.obj"),
+              "--cameras-path", str(root / "cameras_{scene}.csv"),
+              "--cache", str(tmp_path / "cache"), "--rbf-features", "10", "--epochs", "2"]
+    out = tmp_path / "ev"
+    assert main([*common, "--rbf-also-step", "bounded", "--out", str(out)]) == 0
+    info = json.loads((out / "evaluation.json").read_text())
+    assert info["rbf_variants"] == {"rbf_bounded": {"step": "bounded"}}
+    predictions = pd.read_csv(out / "predictions.csv")
+    counts = predictions["predictor"].value_counts()
+    assert set(counts.index) == {"nearest", "rbf", "rbf_bounded"}
+    assert counts["rbf_bounded"] == counts["rbf"] == counts["nearest"]
+    assert main(["metrics", "--evaluation", str(out), "--out", str(tmp_path / "m")]) == 0
+    summary = pd.read_csv(tmp_path / "m" / "summary.csv")
+    assert "rbf_bounded" in set(summary["predictor"])
+    capsys.readouterr()
+    assert main([*common, "--rbf-also-step", "normalised", "--out", str(tmp_path / "x")]) == 2
+    assert "--rbf-also-step normalised is the --step" in capsys.readouterr().err

@@ -275,3 +275,18 @@ def test_convergence_counts_the_searches_whose_best_came_last():
     # the last quarter: round(2.5) = 2 iterations (8 and 9), so still one
     assert late_best_share(fig4.reset_index(), 0.25).iloc[0]["late"] == 1
     assert late_best_share(fig4.reset_index(), 0.7).iloc[0]["late"] == 2
+
+
+def test_a_variant_does_not_move_the_two_predictors_virtual_baseline(render_time_case):
+    predictions, searches, recommended = render_time_case
+    before = predictor_metrics(predictions, searches, recommended)
+    variant = predictions.iloc[[0]].copy()
+    variant["predictor"] = "rbf_bounded"
+    variant["render_s"] = variant["value"] = 6.0  # better than everything else
+    after = predictor_metrics(pd.concat([predictions, variant], ignore_index=True), searches,
+                              recommended)
+    paper = after[after["predictor"] != "rbf_bounded"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(paper, before)
+    row = after[after["predictor"] == "rbf_bounded"].iloc[0]
+    assert row["virtual_best_value"] == 6.0 and row["predictor_overhead"] == 0.0
+    assert row["search_overhead"] == pytest.approx(38 / (4 * 6.0) - 1)

@@ -301,3 +301,28 @@ def test_missing_columns_and_measurements_are_reported():
                      rbf_params={"n_features": 10, "n_epochs": 1})
     with pytest.raises(ValueError, match="bad RBF model parameter"):
         run_protocol(traces, recommended, splits, measure=world, rbf_params={"colour": 1})
+
+
+def test_an_rbf_variant_is_evaluated_in_the_same_pass_without_changing_the_others():
+    world = World()
+    traces, recommended = synthetic_traces(world)
+    splits = make_splits(_cameras(), n_splits=2, seed=2)
+    params = {"n_features": 12, "n_epochs": 3, "learning_rate": 0.5}
+    alone = run_protocol(traces, recommended, splits, objectives=["render_cost"],
+                         measure=world, rbf_params=params)
+    both = run_protocol(traces, recommended, splits, objectives=["render_cost"], measure=world,
+                        rbf_params=params, rbf_variants={"rbf_bounded": {"step": "bounded"}})
+    keys = ["split", "scene", "camera", "predictor"]
+    assert set(both.predictions["predictor"]) == {"nearest", "rbf", "rbf_bounded"}
+    paper = both.predictions[both.predictions["predictor"] != "rbf_bounded"]
+    pd.testing.assert_frame_equal(paper.sort_values(keys).reset_index(drop=True),
+                                  alone.predictions.sort_values(keys).reset_index(drop=True))
+    variant = both.predictions[both.predictions["predictor"] == "rbf_bounded"]
+    assert len(variant) == len(alone.predictions) // 2
+    assert set(both.models["predictor"]) == {"nearest", "rbf", "rbf_bounded"}
+    with pytest.raises(ValueError, match="'nearest'"):
+        run_protocol(traces, recommended, splits, measure=world, rbf_params=params,
+                     rbf_variants={"nearest": {"step": "bounded"}})
+    with pytest.raises(ValueError, match="step"):
+        run_protocol(traces, recommended, splits, measure=world, rbf_params=params,
+                     rbf_variants={"rbf_x": {"step": "literal"}})

@@ -42,6 +42,11 @@ rule evaluate:
         epochs=EVALUATION["rbf"]["epochs"],
         decay=EVALUATION["rbf"]["decay"],
         step=EVALUATION["rbf"]["step"],
+        also_step=lambda wildcards: (
+            f"--rbf-also-step {EVALUATION['rbf']['also_step']}"
+            if EVALUATION["rbf"].get("also_step")
+            else ""
+        ),
         ridge=EVALUATION["ridge_alpha"],
     shell:
         "bvhtune evaluate --traces {params.traces} --objectives {params.objectives}"
@@ -51,6 +56,7 @@ rule evaluate:
         " --cache {params.cache} --rbf-features {params.features}"
         " --rbf-width {params.width} --learning-rate {params.rate}"
         " --epochs {params.epochs} --decay {params.decay} --step {params.step}"
+        " {params.also_step}"
         " --ridge-alpha {params.ridge} --out {params.out} > {log} 2>&1"
 
 

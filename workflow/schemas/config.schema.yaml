@@ -147,7 +147,20 @@ properties:
           learning_rate: {type: number, exclusiveMinimum: 0, default: 0.5}
           epochs: {type: integer, minimum: 1, default: 20}
           decay: {type: number, minimum: 0, default: 0.2}
-          step: {enum: [normalised, bounded], default: normalised}
+          step:
+            description: >
+              the Greedy-GQ step: normalised, α/(ε + ||φ||²), or bounded, the paper's
+              constant α capped at 1/(ε + ||φ||²) where it would diverge; with
+              learning_rate (α), epochs and decay this reproduction's choice (the paper
+              gives neither α nor a number of passes)
+            enum: [normalised, bounded]
+            default: normalised
+          also_step:
+            description: >
+              also evaluate, in the same pass, an RBF model with this step rule
+              (predictor rbf_<rule>, reported beside rbf); null for none
+            enum: [normalised, bounded, null]
+            default: null
   timing_resources:
     description: >
       extra resources of the timing jobs (probe, tune, evaluate), for a cluster executor,

@@ -64,7 +64,12 @@ def register(subparsers) -> None:
     p.add_argument("--decay", type=arguments.non_negative_number, default=0.2,
                    help="epoch e uses α / (1 + decay·e)")
     p.add_argument("--step", choices=STEP_RULES, default="normalised",
-                   help="how the Greedy-GQ step is kept stable")
+                   help="how the Greedy-GQ step is kept stable (this reproduction's choice: "
+                        "the paper gives a constant α and neither its value nor the passes)")
+    p.add_argument("--rbf-also-step", choices=STEP_RULES, default=None,
+                   help="also train and evaluate, in the same pass, an RBF model with this step "
+                        "rule (predictor rbf_<rule>, e.g. rbf_bounded: the paper's constant α "
+                        "wherever it is stable)")
     p.add_argument("--ridge-alpha", type=arguments.positive_number, default=1e-3,
                    help="regularisation of the ridge oracle")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -154,9 +159,14 @@ def run_evaluate(args) -> int:
     rbf_params = {"n_features": args.rbf_features, "width": args.rbf_width,
                   "learning_rate": args.learning_rate, "n_epochs": args.epochs,
                   "decay": args.decay, "step": args.step}
+    variants = {}
+    if args.rbf_also_step is not None:
+        if args.rbf_also_step == args.step:
+            raise UserError(f"--rbf-also-step {args.rbf_also_step} is the --step already evaluated")
+        variants[f"rbf_{args.rbf_also_step}"] = {"step": args.rbf_also_step}
     try:
         result = run_protocol(traces, recommended, splits, objectives=args.objectives,
-                              measure=measure, rbf_params=rbf_params,
+                              measure=measure, rbf_params=rbf_params, rbf_variants=variants,
                               ridge_alpha=args.ridge_alpha,
                               progress=lambda msg: print(msg, file=sys.stderr))
     finally:
@@ -175,7 +185,7 @@ def run_evaluate(args) -> int:
         "objectives": sorted(result.predictions["objective"].unique()),
         "splits": args.splits, "train_fraction": args.train_fraction, "seed": args.seed,
         "split_seeds": sorted(set(int(s) for s in result.splits["split_seed"])),
-        "rbf": rbf_params, "ridge_alpha": args.ridge_alpha,
+        "rbf": rbf_params, "rbf_variants": variants, "ridge_alpha": args.ridge_alpha,
         "camera_normalisation": camera_normalisation or "as recorded in the traces",
         "predictions": len(result.predictions),
         "reused_from_traces": result.n_reused, "measured": result.n_measured,

@@ -26,7 +26,9 @@ Metrics (one row per scene, split, camera, predictor and objective unless noted)
 * **Overhead** against the **virtual baseline** ``t* = min(t_roof, every prediction for
   that camera and objective)`` — "the best known configuration for a camera and scene ...
   the best among both the search and the predictions to make sure the overhead is
-  non-negative" (§5.2.2); the predictions are those of all predictors and splits.  The
+  non-negative" (§5.2.2); the predictions are those of both predictors (nearest, rbf) in
+  every split.  A further model evaluated beside them (an RBF variant such as
+  ``rbf_bounded``) does not move their baseline; its own rows also count its prediction.  The
   search's overhead is ``o_s = T / (N t*) - 1`` and the predictor's ``o_p = t_p / t* - 1``
   (time beyond the virtual baseline as a fraction of it; both ≥ 0).  Per row the
   **overhead reduction** is ``1 - o_p / o_s`` (1: the predictor removes all of the
@@ -64,7 +66,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from bvhtune.evaluate.protocol import objective_values
+from bvhtune.evaluate.protocol import PREDICTORS, objective_values
 
 __all__ = [
     "BREAK_EVEN_LIMIT",
@@ -252,9 +254,13 @@ def predictor_metrics(predictions: pd.DataFrame, searches: pd.DataFrame,
     p["speedup_over_search"] = T / (N * t_p)
     p["roofline_fraction"] = t_roof / t_p
 
-    # virtual baseline: the best known for the camera among the search and all predictions
-    best_prediction = p.groupby(_KEY)["predicted_value"].transform("min").to_numpy()
+    # virtual baseline: the best known for the camera among the search and the two
+    # predictors' predictions (a further variant's row also counts its own prediction)
+    paper = p["predictor"].isin(PREDICTORS).to_numpy()
+    best_prediction = p["predicted_value"].where(paper).groupby([p[k] for k in _KEY]) \
+        .transform("min").to_numpy()
     t_star = np.fmin(t_roof, best_prediction)
+    t_star = np.where(paper, t_star, np.fmin(t_star, t_p))
     p["virtual_best_value"] = t_star
     o_s = T / (N * t_star) - 1.0
     o_p = t_p / t_star - 1.0

@@ -321,7 +321,8 @@ class _MeasurementBook:
 def run_protocol(traces: pd.DataFrame, recommended: pd.DataFrame, splits: pd.DataFrame,
                  objectives: Sequence[str] | None = None, measure: Measure | None = None,
                  rbf_params: Mapping[str, Any] | None = None, ridge_alpha: float = 1e-3,
-                 progress: Callable[[str], None] | None = None) -> EvaluationResult:
+                 progress: Callable[[str], None] | None = None,
+                 rbf_variants: Mapping[str, Mapping[str, Any]] | None = None) -> EvaluationResult:
     """Train both predictors on every split and measure their predictions (§5.2.1).
 
     Parameters
@@ -339,6 +340,11 @@ def run_protocol(traces: pd.DataFrame, recommended: pd.DataFrame, splits: pd.Dat
         epochs, feature count, width, ...); ``random_state`` defaults to the split's seed.
     ridge_alpha :
         Regularisation of the ridge oracle.
+    rbf_variants :
+        Further RBF models trained and evaluated beside ``rbf`` in the same pass, on the same
+        samples and candidates: predictor name -> parameters that differ from
+        ``rbf_params`` (e.g. ``{"rbf_bounded": {"step": "bounded"}}``).  Their rows sit in
+        the tables like the two predictors' own.
 
     Returns
     -------
@@ -362,10 +368,16 @@ def run_protocol(traces: pd.DataFrame, recommended: pd.DataFrame, splits: pd.Dat
         if objective not in OBJECTIVES:
             raise ValueError(f"unknown objective {objective!r}; the objectives are {sorted(OBJECTIVES)}")
     rbf_params = dict(rbf_params or {})
-    try:
-        RBFGreedyGQ(**rbf_params)._check_parameters()
-    except TypeError as exc:
-        raise ValueError(f"bad RBF model parameter: {exc}") from None
+    variants = {str(name): {**rbf_params, **dict(overrides)}
+                for name, overrides in (rbf_variants or {}).items()}
+    for name in variants:
+        if name in PREDICTORS:
+            raise ValueError(f"an RBF variant cannot be called {name!r}: that is a predictor's name")
+    for params in (rbf_params, *variants.values()):
+        try:
+            RBFGreedyGQ(**params)._check_parameters()
+        except TypeError as exc:
+            raise ValueError(f"bad RBF model parameter: {exc}") from None
 
     traces = traces.reset_index(drop=True)
     traces["scene"] = traces["scene"].astype(str)
@@ -439,8 +451,15 @@ def run_protocol(traces: pd.DataFrame, recommended: pd.DataFrame, splits: pd.Dat
                                  reward_scale=rbf.reward_scale, max_reward=rbf.max_reward,
                                  random_state=rbf.random_state).fit(X, y, candidates=table_actions)
 
+            extra = []
+            for name, variant_params in variants.items():
+                started = time.perf_counter()
+                model = RBFGreedyGQ(**{"random_state": split_seed, **variant_params}) \
+                    .fit(X, y, candidates=table_actions)
+                extra.append((name, model, time.perf_counter() - started))
             predicted = {"nearest": nearest.predict(valid_states),
                          "rbf": rbf.predict(valid_states)}
+            predicted.update({name: model.predict(valid_states) for name, model, _ in extra})
             # = argmax_agreement(rbf, oracle, valid_states), without predicting twice
             agreement = float(np.mean(np.all(oracle.predict(valid_states) == predicted["rbf"],
                                              axis=1)))
@@ -455,6 +474,7 @@ def run_protocol(traces: pd.DataFrame, recommended: pd.DataFrame, splits: pd.Dat
             for name, model, train_s, size in (
                 ("nearest", nearest, nearest_train_s, len(table_rows)),
                 ("rbf", rbf, rbf_train_s, rbf.candidates_.shape[0]),
+                *((n, m, t, m.candidates_.shape[0]) for n, m, t in extra),
             ):
                 model_rows.append({
                     "split": int(split), "split_seed": split_seed, "objective": objective,

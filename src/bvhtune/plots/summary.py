@@ -403,6 +403,25 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
     out += ["Fig. 4, the converged configuration over the recommended one per camera:", ""]
     out += [_frame_table(converged), ""]
 
+    variants = sorted(set(summary["predictor"]) - {"nearest", "rbf"})
+    if variants:
+        rbf = info.get("rbf", {})
+        pooled = summary[(summary["scene"] == "all")
+                         & summary["predictor"].isin(["rbf", *variants])]
+        out += ["## RBF step rule", "",
+                "The paper writes the myopic Greedy-GQ update with a constant α and gives neither "
+                "its value nor a number of passes (§4.2). This reproduction's choice is `rbf`: "
+                f"step `{rbf.get('step', 'normalised')}`, α = {rbf.get('learning_rate')}, "
+                f"{rbf.get('n_epochs')} passes with α/(1 + {rbf.get('decay')}·pass). Evaluated "
+                "beside it in the same pass, on the same samples and candidates: "
+                + ", ".join(f"`{v}` ({info.get('rbf_variants', {}).get(v, {})})" for v in variants)
+                + "; `rbf_bounded` is the paper's constant α wherever that is stable. "
+                "All scenes pooled:", ""]
+        columns = ["objective", "predictor", "n", "geomean_speedup_over_search",
+                   "geomean_roofline_fraction", "geomean_overhead_reduction", "break_even_mean",
+                   "n_predictor_better"]
+        out += [_frame_table(pooled.loc[:, [c for c in columns if c in pooled.columns]]), ""]
+
     out += ["## Models", "",
             "Per objective and predictor, over the splits: table entries or candidates, "
             "learned-state bytes, training and query time, and how often the ridge-regression "

@@ -23,6 +23,14 @@ step is (1 - α ||φ||²) times the error before it).  ``step="normalised"`` (th
 the normalised LMS step α / (ε + ||φ||²) with 0 < α < 2, which contracts the error of every
 sample whatever the scale of the features; ``step="bounded"`` keeps the paper's literal α
 but caps it at 1 / (ε + ||φ||²), so it equals the paper's rule wherever that rule is stable.
+**This reproduction's choices.**  §4.2 writes the update with a constant α and gives
+neither its value nor a number of passes over the training samples.  The evaluation
+(``evaluation.rbf`` of the profiles) uses ``step="normalised"`` with α = 0.5, 20 shuffled
+passes (``n_epochs``) and α / (1 + 0.2 e) in pass e (``decay``); these are ours, not the
+paper's.  ``evaluation.rbf.also_step: bounded`` evaluates ``step="bounded"`` (the paper's
+constant α wherever it is stable) beside it in the same pass, as predictor
+``rbf_bounded``, and the summary reports both.
+
 Rewards are ``reference / runtime`` (``reward_scale="auto"`` takes the median runtime of the
 first training batch as the reference) so they are O(1) whatever the objective's unit
 (seconds or node visits); a positive scale does not change any arg-max.  Rewards are then
