@@ -155,16 +155,21 @@ run_slurm() {
     since="$(date +%Y-%m-%dT%H:%M:%S)"
     echo "$since" >/tmp/slurm-local-since
     log "run 1 of the test profile on SLURM, interrupted after 10 finished jobs"
+    # job control on: a background job of a script ignores SIGINT otherwise, and Snakemake in
+    # its own process group gets the interrupt as from Ctrl-C (it cancels its SLURM jobs)
+    set -m
     slurm_snakemake >/tmp/slurm-local-run1.log 2>&1 &
     local pid=$!
+    set +m
     while kill -0 "$pid" 2>/dev/null; do
         if [ "$(grep -c '^Finished jobid' /tmp/slurm-local-run1.log || true)" -ge 10 ]; then
-            kill -INT "$pid"
+            kill -INT -- "-$pid"
             break
         fi
         sleep 1
     done
     wait "$pid" || true
+    squeue -h -o '%i %j %T' | sed 's/^/[slurm-local] still queued after the interrupt: /' || true
     local done_before
     done_before="$(grep -c '^Finished jobid' /tmp/slurm-local-run1.log || true)"
     log "interrupted with $done_before jobs finished; resuming with the same command"
