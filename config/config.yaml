@@ -21,6 +21,7 @@ search:                # Nelder-Mead from the recommended configuration (§5.1)
   objectives: [render_time, total_time]
   iterations: 40       # paper: 80 (§5.2.1)
   seed: 0
+  remeasure_repeats: false  # paper profile: true (§5.2.1: every iteration renders a frame)
   cameras_per_job: 10
 evaluation:            # §5.2.1
   splits: 5            # paper: 15

@@ -26,6 +26,7 @@ search:
   objectives: [render_time, total_time]
   iterations: 80
   seed: 0
+  remeasure_repeats: true   # every iteration renders a frame (§5.2.1)
   cameras_per_job: 10
 evaluation:
   splits: 15

@@ -22,6 +22,7 @@ search:
   objectives: [render_time, total_time]
   iterations: 14
   seed: 0
+  remeasure_repeats: false
   cameras_per_job: 5
 evaluation:
   splits: 2

@@ -9,6 +9,11 @@
 # and prints the estimate.
 
 
+def remeasure_argument():
+    """--remeasure-repeats when the profile's search.remeasure_repeats is on (§5.2.1)."""
+    return "--remeasure-repeats" if SEARCH.get("remeasure_repeats") else ""
+
+
 rule probe:
     """The first iterations of camera 0's searches: measured per-sample costs."""
     input:
@@ -37,10 +42,11 @@ rule probe:
         iterations=min(config["estimate"]["probe_iterations"], SEARCH["iterations"]),
         seed=SEARCH["seed"],
         measurement=scene_measurement_arguments,
+        remeasure=remeasure_argument(),
     shell:
         "bvhtune tune --scene {input.scene} --cameras {input.cameras} --camera 0"
         " {params.objectives} --iterations {params.iterations} --seed {params.seed}"
-        " {params.measurement} --out {params.out} --cache {params.cache}"
+        " {params.measurement} {params.remeasure} --out {params.out} --cache {params.cache}"
         " --writer probe-{wildcards.scene} > {log} 2>&1"
 
 
@@ -103,11 +109,12 @@ for _scene in SCENES:
                 iterations=SEARCH["iterations"],
                 seed=SEARCH["seed"],
                 measurement=measurement_arguments(_scene),
+                remeasure=remeasure_argument(),
                 writer=f"tune-{_scene}-{_chunk}",
             shell:
                 "bvhtune tune --scene {input.scene} --cameras {input.cameras}"
                 " {params.cameras} {params.objectives} --iterations {params.iterations}"
-                " --seed {params.seed} {params.measurement} --out {params.out}"
+                " --seed {params.seed} {params.measurement} {params.remeasure} --out {params.out}"
                 " --cache {params.cache} --writer {params.writer} > {log} 2>&1"
 
 

@@ -120,6 +120,13 @@ properties:
         minimum: 2
         default: 80
       seed: {type: integer, minimum: 0, default: 0}
+      remeasure_repeats:
+        description: >
+          render a new frame whenever a search repeats a configuration it visited, as the
+          paper does ("Each search iteration builds the acceleration structure and renders
+          one spp", §5.2.1), instead of reusing the first measurement from the cache
+        type: boolean
+        default: false
       cameras_per_job:
         description: >
           cameras one tune job searches (one job per chunk of cameras); an interrupted job

@@ -56,6 +56,9 @@ def register(subparsers) -> None:
                        help="measurements per configuration (medians are used)")
     group.add_argument("--threads", type=arguments.positive_int, default=None)
     group.add_argument("--detail", type=arguments.positive_number, default=None, help="scene level of detail")
+    tune.add_argument("--remeasure-repeats", action="store_true",
+                      help="render a new frame whenever a search repeats a configuration it "
+                           "visited (as §5.2.1 does) instead of reusing its measurement")
     tune.add_argument("--json", action="store_true", help="print the results as JSON")
     tune.set_defaults(func=run_tune)
 
@@ -90,6 +93,7 @@ def run_tune(args: argparse.Namespace) -> int:
         objectives=tuple(args.objective or PAPER_OBJECTIVES),
         cameras=args.camera, iterations=args.iterations, seed=args.seed,
         settings=settings, cache_dir=args.cache, writer=args.writer,
+        remeasure_repeats=args.remeasure_repeats,
     )
     if args.json:
         json.dump(_finite(result), sys.stdout, indent=1)

@@ -15,6 +15,14 @@ An *iteration* is one ask/tell of the search, i.e. one frame of the online tunin
 and settings is not measured again: its cached measurement is used (the row says
 ``measured = False``), within a search, across the two objectives and across runs.
 
+``remeasure_repeats=True`` (profile key ``search.remeasure_repeats``) renders instead a
+new frame whenever a search repeats a configuration it already visited (the recommended
+start included), as the paper does: "Each search iteration builds the acceleration
+structure and renders one spp" (§5.2.1).  The first visit of a configuration still comes
+from the cache; the re-measurements are not cached (they are the search's own frames, and
+the trace file records them), and a configuration Embree could not build is not tried
+again.  The tail of a converged search is mostly such repeats.
+
 The measuring function is injectable (``measure(config) -> Measurement``, raising
 :class:`~bvhtune.bvh.errors.EmbreeBuildError` for configurations Embree cannot build), so
 the search loop runs against any real measured function.
@@ -41,7 +49,7 @@ from bvhtune.bvh.config import PARAMETER_NAMES, RECOMMENDED, BuildConfig
 from bvhtune.bvh.errors import EmbreeBuildError
 from bvhtune.tune.nelder_mead import NelderMeadTuner
 from bvhtune.tune.objectives import OBJECTIVES, PAPER_OBJECTIVES, objective_value
-from bvhtune.tune.space import canonicalise
+from bvhtune.tune.space import canonicalise, config_key
 from bvhtune.tune.store import (
     MeasurementSettings,
     MeasurementStore,
@@ -98,6 +106,7 @@ class _Evaluator:
     settings: MeasurementSettings
     measure_wall_s: float = 0.0
     fresh: int = 0
+    remeasured: int = 0
 
     def __call__(self, config: BuildConfig):
         """(cached result, measured now?, wall and main-thread CPU time of the measurement)"""
@@ -115,6 +124,23 @@ class _Evaluator:
         self.fresh += 1
         result = self.store.put(self.scene, self.camera, config, self.settings,
                                 measurement=measurement, error=error)
+        return result, True, wall, cpu
+
+    def remeasure(self, config: BuildConfig):
+        """Like calling, but a new measurement that bypasses the cache (a repeat's frame)."""
+        start, start_cpu = time.perf_counter(), time.thread_time()
+        try:
+            measurement = self.measure(config)
+            error = None
+        except EmbreeBuildError as exc:
+            measurement, error = None, str(exc) or type(exc).__name__
+        wall, cpu = time.perf_counter() - start, time.thread_time() - start_cpu
+        self.measure_wall_s += wall
+        self.fresh += 1
+        self.remeasured += 1
+        # an in-memory store only to shape the result like a cached one
+        result = MeasurementStore().put(self.scene, self.camera, config, self.settings,
+                                        measurement=measurement, error=error)
         return result, True, wall, cpu
 
 
@@ -155,8 +181,13 @@ def search_camera(
     camera: int = 0,
     settings: MeasurementSettings = MeasurementSettings(),
     indicators: Mapping[str, float] | None = None,
+    remeasure_repeats: bool = False,
 ) -> dict[str, Any]:
     """One Nelder–Mead search for one camera (§5.1); returns the trace document.
+
+    With ``remeasure_repeats`` an iteration that repeats a configuration this search
+    already visited renders a new frame (module docstring, §5.2.1); ``run`` then records
+    ``remeasure_repeats: true`` and ``overhead.remeasured`` counts those frames.
 
     ``measure(config)`` measures one canonical configuration (build + one frame) and raises
     :class:`EmbreeBuildError` when Embree cannot build it.  The recommended configuration
@@ -183,6 +214,7 @@ def search_camera(
     recommended["best_value"] = recommended["value"]
 
     tuner = NelderMeadTuner(start, seed)
+    visited = {config_key(start): result} if remeasure_repeats else None
     rows: list[dict[str, Any]] = []
     # The tuner's own work per iteration, as wall time (what the application waits for)
     # and as CPU time of this thread (the same work without the moments the OS gave the
@@ -194,7 +226,13 @@ def search_camera(
         t0, c0 = time.perf_counter(), time.thread_time()
         config = tuner.ask()
         step = tuner.step
-        result, measured, wall, cpu = evaluate(config)
+        key = config_key(canonicalise(config)) if visited is not None else None
+        if key is not None and key in visited and visited[key].feasible:
+            result, measured, wall, cpu = evaluate.remeasure(config)
+        else:
+            result, measured, wall, cpu = evaluate(config)
+            if key is not None:
+                visited[key] = result
         t1, c1 = time.perf_counter(), time.thread_time()
         value = None
         if result.feasible:
@@ -229,18 +267,18 @@ def search_camera(
         "tuner_cpu_s": float(sum(tuner_cpu_s)),
         "fraction_cpu": float(sum(tuner_cpu_s)) / total_driven if total_driven > 0 else None,
         "fresh_measurements": evaluate.fresh,
+        "remeasured": evaluate.remeasured,
         "measure_wall_s": evaluate.measure_wall_s,
     }
+    run = {"iterations": iterations, "seed": _seed_repr(seed), "start": start.to_dict(),
+           "settings": settings.to_dict()}
+    if remeasure_repeats:  # only then, so the traces of the default stay as they were
+        run["remeasure_repeats"] = True
     return {
         "scene": scene,
         "camera": int(camera),
         "objective": objective,
-        "run": {
-            "iterations": iterations,
-            "seed": _seed_repr(seed),
-            "start": start.to_dict(),
-            "settings": settings.to_dict(),
-        },
+        "run": run,
         "indicators": dict(indicators or {}),
         "recommended": recommended,
         "rows": rows,
@@ -323,8 +361,12 @@ def run_baseline(
     cache_dir: str | os.PathLike | None = None,
     writer: str = "tune",
     session_factory: Callable[..., Any] | None = None,
+    remeasure_repeats: bool = False,
 ) -> dict[str, Any]:
     """The 80-iteration baselines of a scene (§5.2.1): every camera, every objective.
+
+    ``remeasure_repeats``: see :func:`search_camera` (part of the run a trace file must
+    match to be resumed).
 
     For each selected camera (all by default) and objective, a trace file is written to
     :func:`trace_path`; cameras whose trace files exist (and were made with the same
@@ -373,6 +415,8 @@ def run_baseline(
                        "seed": _seed_repr(camera_seed(seed, k)),
                        "start": RECOMMENDED.to_dict(),
                        "settings": settings.to_dict()}
+                if remeasure_repeats:
+                    run["remeasure_repeats"] = True
                 if path.exists():
                     trace = read_trace(path)
                     if trace["run"] != run or trace["scene"] != scene.name:
@@ -390,7 +434,7 @@ def run_baseline(
                 trace = search_camera(
                     measure, objective, iterations=iterations, seed=camera_seed(seed, k),
                     store=store, scene=scene.name, camera=k, settings=settings,
-                    indicators=indicators,
+                    indicators=indicators, remeasure_repeats=remeasure_repeats,
                 )
                 t0 = time.perf_counter()
                 write_trace(path, trace)
