@@ -275,6 +275,25 @@ def test_estimate_multiplies_measured_costs_out(tmp_path):
     text = estimate.estimate_markdown(estimate.estimate_runtime(probes, [bench], plan), plan,
                                       profile="paper")
     assert "# Run-time estimate: profile paper" in text and "| sponza |" in text
+    assert "N = 2: " in text
+
+
+def test_wall_time_on_nodes_spreads_the_jobs_and_adds_the_evaluation():
+    table = pd.DataFrame([{"scene": "a", "sample_s": 1.0, "job_s": 2.0, "evaluation_max_s": 5.0},
+                          {"scene": "b", "sample_s": 3.0, "job_s": 0.0, "evaluation_max_s": 1.0}])
+    plan = estimate.PlannedRun(cameras=5, iterations=4, objectives=("render_time",),
+                               cameras_per_job=2)  # chunks of 2, 2, 1 cameras; 4 samples each
+    jobs = estimate.job_durations(table, plan)
+    assert sorted(jobs) == sorted([8 + 2, 8 + 2, 4 + 2, 24, 24, 12])
+    evaluation = 6.0
+    assert estimate.wall_time_on_nodes(table, plan, 1) == pytest.approx(sum(jobs) + evaluation)
+    # LPT on 2 nodes: 24 | 24; 12 -> 36 | 24; 10 -> 36 | 34; 10 -> 36 | 44; 6 -> 42 | 44
+    assert estimate.wall_time_on_nodes(table, plan, 2) == pytest.approx(44 + evaluation)
+    # as many nodes as jobs: the longest job, then the evaluation; more nodes change nothing
+    assert estimate.wall_time_on_nodes(table, plan, 6) == pytest.approx(24 + evaluation)
+    assert estimate.wall_time_on_nodes(table, plan, 100) == pytest.approx(24 + evaluation)
+    with pytest.raises(ValueError, match="nodes"):
+        estimate.wall_time_on_nodes(table, plan, 0)
 
 
 def test_estimate_rejects_a_misnamed_benchmark(tmp_path):

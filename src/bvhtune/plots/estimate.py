@@ -23,6 +23,11 @@ and multiplies them out to the planned run (:class:`PlannedRun`):
   objectives × validation cameras); most predictions are found in the traces or the cache,
   so this is an upper bound.
 
+On a cluster (README, "On a cluster") ``--resources timing=N`` lets N measuring jobs run at
+once, one per identical node. :func:`wall_time_on_nodes` spreads the baselines' jobs over N
+nodes, longest first (LPT list scheduling, within 4/3 of the best possible makespan), and
+adds the evaluation, which is one job. More nodes than jobs help nothing.
+
 The probe measures the initial simplex (Latin-hypercube points far from the recommended
 configuration), which tends to cost more per sample than the converging iterations, so the
 estimate errs long.
@@ -42,7 +47,10 @@ import pandas as pd
 from bvhtune.bvh.config import PARAMETER_NAMES
 
 __all__ = ["PlannedRun", "SIMPLEX_VERTICES", "estimate_markdown", "estimate_runtime",
-           "fresh_samples_per_camera"]
+           "fresh_samples_per_camera", "job_durations", "wall_time_on_nodes"]
+
+#: node counts the estimate reports besides one machine
+NODE_COUNTS = (2, 4, 8, 16)
 
 #: vertices of the initial Nelder–Mead simplex over the eleven Table 1 parameters
 SIMPLEX_VERTICES = len(PARAMETER_NAMES) + 1
@@ -154,6 +162,29 @@ def estimate_runtime(probes: Sequence[str | os.PathLike],
     return pd.DataFrame(rows)
 
 
+def job_durations(table: pd.DataFrame, plan: PlannedRun) -> list[float]:
+    """Estimated seconds of every baseline job: one per scene and chunk of
+    ``cameras_per_job`` cameras (the last chunk may be smaller), each paying ``job_s``."""
+    per_camera = fresh_samples_per_camera(plan.iterations, len(plan.objectives))
+    durations = []
+    for r in table.to_dict("records"):
+        for chunk in range(plan.jobs_per_scene):
+            cameras = min(plan.cameras_per_job, plan.cameras - chunk * plan.cameras_per_job)
+            durations.append(cameras * per_camera * float(r["sample_s"]) + float(r["job_s"]))
+    return durations
+
+
+def wall_time_on_nodes(table: pd.DataFrame, plan: PlannedRun, nodes: int) -> float:
+    """Estimated wall seconds of baselines + evaluation with ``nodes`` identical nodes
+    measuring at once: the jobs assigned longest first to the node that frees up first."""
+    if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 1:
+        raise ValueError(f"nodes must be a positive integer, got {nodes!r}")
+    busy = [0.0] * min(nodes, max(len(table) * plan.jobs_per_scene, 1))
+    for seconds in sorted(job_durations(table, plan), reverse=True):
+        busy[busy.index(min(busy))] += seconds
+    return max(busy) + float(table["evaluation_max_s"].sum())
+
+
 def _duration(seconds: float) -> str:
     if not math.isfinite(seconds):
         return "n/a"
@@ -189,6 +220,10 @@ def estimate_markdown(table: pd.DataFrame, plan: PlannedRun, profile: str = "") 
               f"**Estimated: baselines {_duration(baseline)}, evaluation at most "
               f"{_duration(evaluation)}; total at most {_duration(baseline + evaluation)}** "
               f"(plus a minute or so for tables and figures).", "",
+              f"On N identical nodes (`--resources timing=N`, README \"On a cluster\"; "
+              f"{len(table) * plan.jobs_per_scene} baseline jobs, so more nodes help nothing): "
+              + ", ".join(f"N = {n}: {_duration(wall_time_on_nodes(table, plan, n))}"
+                          for n in NODE_COUNTS) + ".", "",
               "Per sample: wall time of one fresh measurement in the probe (its initial "
               "simplex, which tends to cost more than the converging iterations); where the "
               "probe found every sample in the measurement cache (\"cached\"), the mean "
