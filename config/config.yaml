@@ -28,6 +28,7 @@ evaluation:            # §5.2.1
   train_fraction: 0.8  # paper: 80 of 100 cameras (here 16 of 20)
   seed: 0
   ridge_alpha: 0.001
+  camera_normalisations: [table2, section4.2, scene]  # each evaluated and reported
   rbf:                 # §4.2
     features: 100
     width: 1.0

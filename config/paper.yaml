@@ -33,6 +33,7 @@ evaluation:
   train_fraction: 0.8
   seed: 0
   ridge_alpha: 0.001
+  camera_normalisations: [table2, section4.2, scene]  # each evaluated and reported
   rbf:
     features: 100
     width: 1.0

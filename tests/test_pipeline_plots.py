@@ -311,3 +311,17 @@ def test_planned_run_checks_its_fields():
     with pytest.raises(ValueError, match="train_fraction"):
         estimate.PlannedRun(cameras=5, iterations=5, objectives=("render_time",),
                             train_fraction=1.0)
+
+
+def test_each_camera_normalisation_gets_its_rows():
+    main = _summary_table()
+    other = _summary_table()
+    other["geomean_speedup_over_search"] = 1.5
+    rows = summary.normalisation_rows(
+        (main, {"camera_normalisation": "scene", "rendered": 3}),
+        [(other, {"camera_normalisation": "table2", "rendered": 40})])
+    assert len(rows) == 2 * 2 * 2  # readings x objectives x predictors, pooled rows only
+    by = rows.set_index(["camera_normalisation", "objective", "predictor"])
+    assert by.loc[("scene (profile)", "render_time", "nearest"), "geomean_speedup_over_search"] == 1.07
+    assert by.loc[("table2", "total_time", "rbf"), "geomean_speedup_over_search"] == 1.5
+    assert by.loc[("table2", "total_time", "rbf"), "rendered"] == 40

@@ -374,6 +374,23 @@ EVALUATION_FILES = [
 ]
 
 
+#: the camera normalisations the evaluation is also run under, besides the profile's own
+OTHER_NORMALISATIONS = [
+    r
+    for r in EVALUATION["camera_normalisations"]
+    if r != config["indicators"]["camera_normalisation"]
+]
+
+
+def normalisation_dir(reading):
+    """Where the evaluation under another camera normalisation goes."""
+    return f"{RESULTS}/camera_normalisation/{reading}"
+
+
+def normalisation_file(reading, stage, name):
+    return f"{normalisation_dir(reading)}/{stage}/{name}"
+
+
 def every_result():
     """Every file a rule makes, intermediate or final, except logs and benchmarks (they
     record how a run went; a tune job rerun to remake a benchmark would time a replay).

@@ -32,6 +32,11 @@ rule summary:
             ],
             f"{RESULTS}/benchmarks/evaluate.tsv",
         ],
+        normalisations=[
+            normalisation_file(reading, stage, name)
+            for reading in OTHER_NORMALISATIONS
+            for stage, name in (("evaluation", "evaluation.json"), ("metrics", "summary.csv"))
+        ],
         code=plot_code("summary", "paper", "previews", style=False),
     output:
         report(
@@ -46,8 +51,13 @@ rule summary:
         CONDA_ENV
     params:
         metrics=lambda wildcards, input: str(Path(input.metrics[0]).parent),
+        normalisations=(
+            "--normalisations " + " ".join(normalisation_dir(r) for r in OTHER_NORMALISATIONS)
+            if OTHER_NORMALISATIONS
+            else ""
+        ),
     shell:
         "bvhtune summary --metrics {params.metrics} --evaluation {input.evaluation}"
         " --scene-info {input.scene_info} --config {input.config}"
         " --estimate {input.estimate} --benchmarks {input.benchmarks}"
-        " --out {output} > {log} 2>&1"
+        " {params.normalisations} --out {output} > {log} 2>&1"

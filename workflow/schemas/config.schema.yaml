@@ -144,6 +144,15 @@ properties:
       train_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.8}
       seed: {type: integer, minimum: 0, default: 0}
       ridge_alpha: {type: number, exclusiveMinimum: 0, default: 0.001}
+      camera_normalisations:
+        description: >
+          readings of the camera range (indicators.camera_normalisation) the evaluation is
+          also run under, each reported in summary.md; the profile's own reading is the
+          main evaluation. [] for none
+        type: array
+        uniqueItems: true
+        items: {enum: [table2, section4.2, scene]}
+        default: [table2, section4.2, scene]
       rbf:
         type: object
         additionalProperties: false

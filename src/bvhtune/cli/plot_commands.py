@@ -123,7 +123,8 @@ def summary(args) -> int:
 
     path = write_summary(args.out, metrics_dir=args.metrics, evaluation=args.evaluation,
                          scene_info=args.scene_info or (), config=args.config,
-                         estimate=args.estimate, benchmarks=args.benchmarks or ())
+                         estimate=args.estimate, benchmarks=args.benchmarks or (),
+                         normalisations=args.normalisations or ())
     print(path)
     return 0
 
@@ -227,6 +228,9 @@ def register(subparsers) -> None:
                    help="the run-time estimate (bvhtune estimate), to compare with")
     p.add_argument("--benchmarks", nargs="+", type=Path, default=None,
                    help="Snakemake benchmark files (TSV) of the measuring jobs")
+    p.add_argument("--normalisations", nargs="+", type=Path, default=None,
+                   help="directories of the evaluation under the other camera normalisations "
+                        "(each with evaluation/evaluation.json and metrics/summary.csv)")
     p.add_argument("--out", required=True, type=Path, help="markdown file to write")
     p.set_defaults(func=summary)
 

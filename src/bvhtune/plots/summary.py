@@ -330,14 +330,41 @@ def _frame_table(frame: pd.DataFrame, formats: dict[str, Any] | None = None) -> 
     return _markdown_table(rows, [(c, c) for c in frame.columns])
 
 
+def normalisation_rows(main: tuple[pd.DataFrame, dict],
+                       others: Sequence[tuple[pd.DataFrame, dict]]) -> pd.DataFrame:
+    """The pooled (all scenes) results of the same evaluation under each camera
+    normalisation: one row per reading, objective and predictor.  ``main`` and ``others``
+    are (``summary.csv`` table, ``evaluation.json`` contents); the main run is marked
+    ``profile``."""
+    rows = []
+    for (table, info), role in [(main, "profile"), *((o, "") for o in others)]:
+        pooled = table[table["scene"] == "all"]
+        for record in pooled.to_dict("records"):
+            rows.append({"camera_normalisation": str(info.get("camera_normalisation", "n/a"))
+                         + (" (profile)" if role else ""),
+                         "objective": record["objective"], "predictor": record["predictor"],
+                         "geomean_speedup_over_search": record["geomean_speedup_over_search"],
+                         "geomean_roofline_fraction": record["geomean_roofline_fraction"],
+                         "geomean_overhead_reduction": record["geomean_overhead_reduction"],
+                         "rendered": info.get("rendered")})
+    out = pd.DataFrame(rows)
+    return out.sort_values(["objective", "predictor"], kind="mergesort").reset_index(drop=True) \
+        if len(out) else out
+
+
 def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.PathLike,
                      scene_info: Sequence[str | os.PathLike] = (),
                      config: str | os.PathLike | None = None,
                      estimate: str | os.PathLike | None = None,
                      benchmarks: Sequence[str | os.PathLike] = (),
+                     normalisations: Sequence[str | os.PathLike] = (),
                      machine: dict | None = None, versions: dict | None = None,
                      now: _dt.datetime | None = None) -> str:
-    """The whole summary as markdown (see the module docstring)."""
+    """The whole summary as markdown (see the module docstring).
+
+    ``normalisations``: directories of the same evaluation under the other camera
+    normalisations, each with ``evaluation/evaluation.json`` and ``metrics/summary.csv``.
+    """
     metrics_dir = Path(metrics_dir)
     summary = read_table(metrics_dir / "summary.csv",
                          ("objective", "predictor", "scene", "n", "geomean_speedup_over_search",
@@ -421,6 +448,22 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
                    "geomean_roofline_fraction", "geomean_overhead_reduction", "break_even_mean",
                    "n_predictor_better"]
         out += [_frame_table(pooled.loc[:, [c for c in columns if c in pooled.columns]]), ""]
+
+    if normalisations:
+        others = []
+        for directory in normalisations:
+            directory = Path(directory)
+            others.append((read_table(directory / "metrics" / "summary.csv",
+                                      ("objective", "predictor", "scene",
+                                       "geomean_speedup_over_search")),
+                           _read_json(directory / "evaluation" / "evaluation.json")))
+        out += ["## Camera normalisation", "",
+                "The paper gives the camera and target coordinates the range −10 to 10 (Table 2) "
+                "and \"a maximum of 10000\" (§4.2); `scene` normalises them by the scene's "
+                "bounding box (docs/predictors.md). The same evaluation (splits, seeds, models) "
+                "under each reading, all scenes pooled; `rendered` counts the predictions no "
+                "search or earlier evaluation had measured:", "",
+                _frame_table(normalisation_rows((summary, info), others)), ""]
 
     out += ["## Models", "",
             "Per objective and predictor, over the splits: table entries or candidates, "
