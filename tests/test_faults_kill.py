@@ -112,6 +112,10 @@ def test_a_killed_tune_job_resumes_and_measures_nothing_twice(inputs, tmp_path):
     assert whole.returncode == 0, whole.stderr[-3000:]
     resumed, uninterrupted = _traces(out), _traces(reference)
     assert sorted(resumed) == list(range(N_CAMERAS))
+    for camera in range(N_CAMERAS):
+        for i, (a, b) in enumerate(zip(resumed[camera]["rows"], uninterrupted[camera]["rows"])):
+            differ = {k: (a.get(k), b.get(k)) for k in set(a) | set(b) if a.get(k) != b.get(k)}
+            assert not differ, f"camera {camera}, row {i - 1}: {differ}"
     assert resumed == uninterrupted
     # and the uninterrupted run measured exactly as many configurations as the two together
     assert _segment_lines(reference / "cache") == len(keys)
