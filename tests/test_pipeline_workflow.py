@@ -133,7 +133,8 @@ def _job_blocks(text: str):
 
 
 def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
-    """Measuring jobs (probe, tune, evaluate, and the trade studies that render: the
+    """Measuring jobs (probe, tune, evaluate and its runs under the other camera
+    normalisations, and the trade studies that render: the
     hybrid run, model size, repeats) never run beside another job: they claim all the cores
     given and timing=1 (registered as 1 by default); the preview renders with every core
     too; everything else only computes."""
@@ -141,7 +142,7 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
     seen = set()
     for rule, block in _job_blocks(jobs["_text"]):
         timing = rule in ("probe", "evaluate", "tradeoff_hybrid_run", "tradeoff_model_size",
-                          "tradeoff_repeats") or rule.startswith("tune_")
+                          "tradeoff_repeats") or rule.startswith(("tune_", "evaluate_"))
         if timing:
             assert "threads: 2" in block, block
             assert re.search(r"resources:.*timing=1", block), block
@@ -152,6 +153,8 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
             assert "threads: 2" in block, block
     assert {"evaluate", "probe", "tradeoff_hybrid_run", "tradeoff_repeats"} <= seen
     assert any(r.startswith("tune_") for r in seen)
+    # the evaluation under the other camera normalisations renders too
+    assert {"evaluate_table2", "evaluate_section4_2"} <= seen
     assert "timing=1" in snakemake("-n", "--cores", "2", "--configfile",
                                    str(REPO / "config" / "test.yaml"), cwd=tmp_path).stdout
 

@@ -9,11 +9,6 @@
 # and prints the estimate.
 
 
-def remeasure_argument():
-    """--remeasure-repeats when the profile's search.remeasure_repeats is on (§5.2.1)."""
-    return "--remeasure-repeats" if SEARCH.get("remeasure_repeats") else ""
-
-
 rule probe:
     """The first iterations of camera 0's searches: measured per-sample costs."""
     input:

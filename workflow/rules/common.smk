@@ -241,6 +241,11 @@ def scene_measurement_arguments(wildcards):
     return measurement_arguments(wildcards.scene)
 
 
+def remeasure_argument():
+    """--remeasure-repeats when the profile's search.remeasure_repeats is on (§5.2.1)."""
+    return "--remeasure-repeats" if SEARCH.get("remeasure_repeats") else ""
+
+
 def objective_arguments():
     return " ".join(f"--objective {o}" for o in OBJECTIVES)
 

@@ -103,7 +103,10 @@ for _reading in OTHER_NORMALISATIONS:
         input:
             **EVALUATE_INPUT,
         output:
-            [normalisation_file(_reading, "evaluation", name) for name in EVALUATION_FILES],
+            [
+                normalisation_file(_reading, "evaluation", name)
+                for name in EVALUATION_FILES
+            ],
         log:
             f"{RESULTS}/logs/evaluate_{_name}.log",
         benchmark:
@@ -124,9 +127,15 @@ for _reading in OTHER_NORMALISATIONS:
         name:
             f"metrics_{_name}"
         input:
-            [normalisation_file(_reading, "evaluation", name) for name in EVALUATION_FILES],
+            [
+                normalisation_file(_reading, "evaluation", name)
+                for name in EVALUATION_FILES
+            ],
         output:
-            [normalisation_file(_reading, "metrics", f"{name}.csv") for name in METRIC_TABLES],
+            [
+                normalisation_file(_reading, "metrics", f"{name}.csv")
+                for name in METRIC_TABLES
+            ],
         log:
             f"{RESULTS}/logs/metrics_{_name}.log",
         conda:

@@ -35,7 +35,10 @@ rule summary:
         normalisations=[
             normalisation_file(reading, stage, name)
             for reading in OTHER_NORMALISATIONS
-            for stage, name in (("evaluation", "evaluation.json"), ("metrics", "summary.csv"))
+            for stage, name in (
+                ("evaluation", "evaluation.json"),
+                ("metrics", "summary.csv"),
+            )
         ],
         code=plot_code("summary", "paper", "previews", style=False),
     output:
@@ -52,7 +55,8 @@ rule summary:
     params:
         metrics=lambda wildcards, input: str(Path(input.metrics[0]).parent),
         normalisations=(
-            "--normalisations " + " ".join(normalisation_dir(r) for r in OTHER_NORMALISATIONS)
+            "--normalisations "
+            + " ".join(normalisation_dir(r) for r in OTHER_NORMALISATIONS)
             if OTHER_NORMALISATIONS
             else ""
         ),
