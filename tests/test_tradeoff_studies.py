@@ -358,3 +358,24 @@ def test_tradeoff_commands_end_to_end(baseline, tmp_path, capsys):
     assert main(["tradeoff", "plot", "repeats", "--table", str(t / "frontier_summary.csv"),
                  "--out", str(t / "x.png")]) == 2
     assert "repeats summary table lacks" in capsys.readouterr().err
+
+
+def test_the_studies_take_their_states_from_the_indicator_tables(baseline, tmp_path, capsys):
+    b = baseline
+    for scene, path in b.scene_paths.items():
+        assert main(["indicators", "--scene", str(path), "--cameras",
+                     str(b.out / f"{scene}_cameras.csv"),
+                     "--out", str(tmp_path / f"{scene}_indicators.csv")]) == 0
+    scene = sorted(b.scene_paths)[0]
+    stale = pd.read_csv(tmp_path / f"{scene}_indicators.csv")
+    stale.loc[1, "vertical_fov"] += 5.0
+    stale.to_csv(tmp_path / f"{scene}_indicators.csv", index=False)
+    capsys.readouterr()
+    rendering = ["--traces", str(b.out / "traces"),
+                 "--scene-path", str(next(iter(b.scene_paths.values())).parent / "{scene}.obj"),
+                 "--cameras-path", str(b.out / "{scene}_cameras.csv"),
+                 "--indicators", str(tmp_path / "{scene}_indicators.csv")]
+    assert main(["tradeoff", "hybrid-run", *rendering, "--objectives", "render_time",
+                 "--epsilons", "0", "--predictors", "nearest", "--out", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err
+    assert f"{scene}_indicators.csv" in err and "camera 1: vertical_fov" in err

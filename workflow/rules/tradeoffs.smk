@@ -79,6 +79,7 @@ rule tradeoff_hybrid_run:
     input:
         traces=all_traces(),
         cameras=[cameras_csv(scene) for scene in SCENES],
+        indicators=[f"{RESULTS}/{scene}/indicators.csv" for scene in SCENES],
         scenes=[scene_file(scene) for scene in SCENES],
     output:
         table=f"{TRADEOFF_DIR}/hybrid_run.csv",
@@ -101,6 +102,7 @@ rule tradeoff_hybrid_run:
         # functions, so that "{scene}" reaches the CLI unexpanded
         scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
         cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
+        indicators_path=lambda wildcards: f"{RESULTS}/{{scene}}/indicators.csv",
         scenes=" ".join(TRADEOFF_SCENES["hybrid"]),
         objectives=" ".join(TRADEOFF_OBJECTIVES["hybrid"]),
         epsilons=" ".join(map(str, TRADEOFFS["epsilons"])),
@@ -112,6 +114,7 @@ rule tradeoff_hybrid_run:
     shell:
         "bvhtune tradeoff hybrid-run --traces {params.traces}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
+        " --indicators '{params.indicators_path}'"
         " --cache {params.cache} --writer tradeoff-hybrid --scenes {params.scenes}"
         " --objectives {params.objectives} --epsilons {params.epsilons}"
         " --predictors {params.predictors} --starts {params.starts} --runs {params.runs}"
@@ -152,6 +155,7 @@ rule tradeoff_model_size:
         traces=all_traces(),
         splits=f"{RESULTS}/evaluation/splits.csv",
         cameras=[cameras_csv(scene) for scene in SCENES],
+        indicators=[f"{RESULTS}/{scene}/indicators.csv" for scene in SCENES],
         scenes=[scene_file(scene) for scene in SCENES],
     output:
         table=f"{TRADEOFF_DIR}/model_size.csv",
@@ -175,6 +179,7 @@ rule tradeoff_model_size:
         # functions, so that "{scene}" reaches the CLI unexpanded
         scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
         cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
+        indicators_path=lambda wildcards: f"{RESULTS}/{{scene}}/indicators.csv",
         objectives=" ".join(TRADEOFF_OBJECTIVES["model_size"]),
         features=" ".join(map(str, TRADEOFFS["model_size"]["rbf_features"])),
         fractions=" ".join(map(str, TRADEOFFS["model_size"]["table_fractions"])),
@@ -184,6 +189,7 @@ rule tradeoff_model_size:
     shell:
         "bvhtune tradeoff model-size --traces {params.traces} --splits {input.splits}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
+        " --indicators '{params.indicators_path}'"
         " --cache {params.cache} --writer tradeoff-model-size"
         " --objectives {params.objectives} --features {params.features}"
         " --table-fractions {params.fractions} --seed {params.seed}"

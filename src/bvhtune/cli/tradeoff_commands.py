@@ -52,6 +52,10 @@ def _add_rendering(p: argparse.ArgumentParser, needed: bool) -> None:
                    help="camera table of each scene, {scene} replaced by its name")
     p.add_argument("--objectives", nargs="+", default=None,
                    help="objectives (default: every objective of the traces)")
+    p.add_argument("--indicators", default=None,
+                   help="indicator table of each scene (`bvhtune indicators`), {scene} replaced "
+                        "by its name: the states are taken from it, as `bvhtune evaluate "
+                        "--indicators` does (default: the states the traces recorded)")
 
 
 def _add_cache(p: argparse.ArgumentParser, writer: str) -> None:
@@ -210,6 +214,11 @@ def _load(args):
     if not args.traces.is_dir():
         raise UserError(f"--traces {args.traces}: not a directory")
     traces, recommended, paths = load_traces(args.traces)
+    if getattr(args, "indicators", None) is not None:
+        from bvhtune.cli.evaluate_commands import _restate
+
+        scenes = sorted(set(traces["scene"].astype(str)))
+        traces, _ = _restate(traces, _paths_for(args.indicators, scenes), None)
     return traces, recommended, trace_settings(paths)
 
 
