@@ -16,7 +16,11 @@ recommended configuration, the scene's first camera) this measures, in one proce
   cases), as a sanity check that the same work is compared.
 
 JIT compilation and warm-up happen before any timing (the RenderSession constructor, and
-one untimed run of every kernel).
+one untimed run of every kernel).  The one-thread comparisons (the frame, Embree, our
+traversal) are interleaved in rounds, in a rotated order each round, and timed by this
+process's CPU time (``time.process_time``: one thread each side, so other processes' time
+slices on the shared machine are not counted); medians are quoted, raw repeats kept, wall
+times too.
 """
 
 from __future__ import annotations
@@ -95,21 +99,31 @@ def bench_render(scene, config: BuildConfig = RECOMMENDED, *, width: int = 128,
                              tmax=rays["tmax"][shadow])
         return hits, occluded
 
+    bvh_1, _ = single.build(config)
+
+    def frame_run():
+        return single.render(bvh_1, camera, 0)
+
+    runners = {"frame": frame_run, "embree": embree_run, "traversal": ours_run}
     previous = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        embree_run()   # warm-up (Embree builds its scene on the first query)
-        ours_run()
-        embree_s, ours_s = [], []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            ref_hits, ref_occluded = embree_run()
-            embree_s.append(time.perf_counter() - start)
-            start = time.perf_counter()
-            our_hits, our_occluded = ours_run()
-            ours_s.append(time.perf_counter() - start)
+        results = {name: run() for name, run in runners.items()}  # warm-up
+        cpu = {name: [] for name in runners}
+        wall = {name: [] for name in runners}
+        names = list(runners)
+        for rep in range(repeats):
+            for name in names[rep % len(names):] + names[:rep % len(names)]:
+                numba.set_num_threads(1)
+                c0, w0 = time.process_time(), time.perf_counter()
+                results[name] = runners[name]()
+                cpu[name].append(time.process_time() - c0)
+                wall[name].append(time.perf_counter() - w0)
     finally:
         numba.set_num_threads(previous)
+    ref_hits, ref_occluded = results["embree"]
+    our_hits, our_occluded = results["traversal"]
+    embree_s, ours_s = wall["embree"], wall["traversal"]
 
     ref_prim = np.asarray(ref_hits["primID"]).astype(np.int64)
     ref_prim[ref_prim == 2**32 - 1] = -1
@@ -143,12 +157,16 @@ def bench_render(scene, config: BuildConfig = RECOMMENDED, *, width: int = 128,
         "renderer_mrays_per_s_1thread": n_rays / frame_1_s / 1e6,
         "embree_mrays_per_s_1thread": n_rays / embree_med / 1e6,
         "traversal_mrays_per_s_1thread": n_rays / ours_med / 1e6,
-        "ratio_1thread": embree_med / frame_1_s,
+        "ratio_1thread": _median(cpu["embree"]) / _median(cpu["frame"]),
         "ratio": embree_med / frame_s,
-        "traversal_ratio_1thread": embree_med / ours_med,
+        "traversal_ratio_1thread": _median(cpu["embree"]) / _median(cpu["traversal"]),
+        "clock_1thread": "process CPU time, interleaved rounds (raw wall times kept)",
+        "renderer_mrays_per_s_1thread_cpu": n_rays / _median(cpu["frame"]) / 1e6,
+        "embree_mrays_per_s_1thread_cpu": n_rays / _median(cpu["embree"]) / 1e6,
+        "traversal_mrays_per_s_1thread_cpu": n_rays / _median(cpu["traversal"]) / 1e6,
         "closest_mismatch_fraction": prim_mismatch,
         "shadow_mismatch_fraction": occ_mismatch,
         "raw_seconds": {"build": measured.build_repeats, "frame": measured.render_repeats,
                         "frame_1thread": measured_1.render_repeats, "embree": embree_s,
-                        "traversal": ours_s},
+                        "traversal": ours_s, "cpu_1thread": cpu, "wall_1thread": wall},
     }
