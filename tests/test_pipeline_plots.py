@@ -118,6 +118,21 @@ def test_fig6_legend_gives_the_geometric_mean():
         assert any(f"geo-mean {geo:.3f}" in label for label in labels), (predictor, labels)
 
 
+def test_figs_6_7_8_draw_the_bounded_step_beside_the_two_predictors():
+    from bvhtune.plots import roofline
+
+    metrics = _predictor_metrics()
+    bounded = metrics[metrics["predictor"] == "rbf"].assign(predictor="rbf_bounded")
+    bounded["speedup_over_search"] *= 0.9
+    metrics = pd.concat([metrics, bounded], ignore_index=True)
+    fig = speedup.draw_speedup_over_search(metrics, "render_time", scenes=["sponza", "car"])
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert len(labels) == 3 and any("bounded step" in label for label in labels)
+    fig = roofline.draw_roofline_fraction(metrics, "render_time", ["sponza", "car"])
+    assert len(fig.axes[0].get_legend().get_texts()) == 3
+    break_even.draw_break_even(metrics, "render_time", bins=10)
+
+
 def test_fig8_plots_only_break_even_points_and_states_the_excluded():
     metrics = _predictor_metrics()
     counts = break_even.break_even_counts(metrics, "render_time").set_index("predictor")

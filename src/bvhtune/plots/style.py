@@ -64,8 +64,12 @@ SEARCH_COLOUR = "black"
 ROOFLINE_COLOUR = "#7b3294"
 SAVED_COLOUR = "#fdae61"
 MISSED_COLOUR = "#bdbdbd"
-PREDICTOR_COLOURS = {"nearest": "#e6550d", "rbf": "#31a354"}
-PREDICTOR_LABELS = {"nearest": "nearest neighbour (§4.1)", "rbf": "RBF model (§4.2)"}
+PREDICTOR_COLOURS = {"nearest": "#e6550d", "rbf": "#31a354", "rbf_bounded": "#756bb1",
+                     "rbf_normalised": "#756bb1"}
+#: rbf_<rule>: the RBF model with the other Greedy-GQ step rule, evaluated beside rbf
+PREDICTOR_LABELS = {"nearest": "nearest neighbour (§4.1)", "rbf": "RBF model (§4.2)",
+                    "rbf_bounded": "RBF model, bounded step",
+                    "rbf_normalised": "RBF model, normalised step"}
 
 #: figure width of a one-column figure in the paper's two-column layout, in inches
 COLUMN_WIDTH = 6.4
