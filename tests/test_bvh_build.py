@@ -158,8 +158,13 @@ def test_compact_trades_memory_for_gathers(bunny):
     fast, _ = build_and_check(bunny, BuildConfig(compact=False))
     small, _ = build_and_check(bunny, BuildConfig(compact=True))
     assert small.leaf_triangles.shape[0] == 0 and fast.leaf_triangles.shape[0] == len(fast.prim_ref)
-    # precomputed leaves cost 9 floats per reference, the rest of the structure is the same
-    assert bvh_nbytes(fast) - bvh_nbytes(small) == 36 * len(fast.prim_ref)
+    # precomputed leaves cost 9 floats per reference, plus the same vertices as Triangle4
+    # blocks of 4 x 12 words (192 bytes) per started group of four and a first-block index
+    # per leaf; the rest of the structure is the same
+    blocks = int(((fast.leaf_count + 3) // 4).sum())
+    assert fast.blocks.shape == (blocks, 12, 4) and small.blocks.shape[0] == 0
+    assert bvh_nbytes(fast) - bvh_nbytes(small) == (36 * len(fast.prim_ref) + 192 * blocks
+                                                     + 4 * len(fast.leaf_count))
     assert small.compact == 1 and fast.compact == 0
 
 

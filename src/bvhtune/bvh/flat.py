@@ -36,6 +36,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 __all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of", "node_dtype", "pack_nodes", "NODE_ROWS",
            "REF_ROW"]
@@ -44,6 +45,11 @@ __all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of", "node_dtype", "pack_
 NODE_ROWS = 8
 #: row of a node record holding the child references
 REF_ROW = 6
+#: triangles per leaf block (Embree's Triangle4), and the rows of a block: v0, v1, v2
+#: (x, y, z each, float32), the triangle ids (int32), two rows of padding (192 bytes)
+BLOCK_LANES = 4
+BLOCK_ROWS = 12
+BLOCK_ID_ROW = 9
 _ALIGN = 64
 
 
@@ -65,6 +71,9 @@ class _FlatBVHFields(NamedTuple):
     node_refs: np.ndarray       # int32 (inner nodes, NODE_ROWS, width) view of nodes
     root_node: np.ndarray       # node_dtype(width) (1,): the root box in lane 0
     coord_bound: np.ndarray     # float64 (3,) max |coordinate| per axis over all boxes
+    blocks: np.ndarray          # float32 (B, BLOCK_ROWS, 4) Triangle4 blocks, (0, ...) if compact
+    block_prims: np.ndarray     # int32 view of blocks (row BLOCK_ID_ROW: the triangle ids)
+    leaf_block: np.ndarray      # int32 (leaves,) first block of each leaf (empty if compact)
 
 
 def _aligned_empty(shape, dtype, align=_ALIGN):
@@ -97,6 +106,43 @@ def pack_nodes(child_bounds: np.ndarray, child_ref: np.ndarray) -> np.ndarray:
     return nodes
 
 
+@njit(cache=True)
+def _fill_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, leaf_block, blocks, ids):
+    b = 0
+    for leaf in range(leaf_count.shape[0]):
+        leaf_block[leaf] = b
+        first = leaf_offset[leaf]
+        for k in range(leaf_count[leaf]):
+            r = first + k
+            lane = k % BLOCK_LANES
+            for row in range(9):
+                blocks[b + k // BLOCK_LANES, row, lane] = leaf_triangles[r, row]
+            ids[b + k // BLOCK_LANES, BLOCK_ID_ROW, lane] = prim_ref[r]
+        b += (leaf_count[leaf] + BLOCK_LANES - 1) // BLOCK_LANES
+
+
+def pack_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, compact: bool):
+    """Leaves as SoA blocks of four triangles (Embree's Triangle4), 64-byte aligned.
+
+    ``blocks[b, row, lane]``: rows 0..8 the vertices v0, v1, v2 (float32, exactly the mesh's),
+    row BLOCK_ID_ROW the triangle id (int32 bits).  Leaf ``i`` occupies blocks
+    ``leaf_block[i] ..`` (``ceil(leaf_count[i] / 4)`` of them); unused lanes are zero
+    triangles, which no ray hits.  ``compact`` leaves keep only the references: no blocks.
+    """
+    counts = np.asarray(leaf_count, np.int64)
+    if compact:
+        return (_aligned_empty((0, BLOCK_ROWS, BLOCK_LANES), np.float32),
+                np.zeros(0, np.int32))
+    n_blocks = int(((counts + BLOCK_LANES - 1) // BLOCK_LANES).sum())
+    blocks = _aligned_empty((n_blocks, BLOCK_ROWS, BLOCK_LANES), np.float32)
+    blocks[...] = 0.0
+    ids = blocks.view(np.int32)
+    ids[:, BLOCK_ID_ROW] = -1
+    leaf_block = np.empty(len(counts), np.int32)
+    _fill_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, leaf_block, blocks, ids)
+    return blocks, leaf_block
+
+
 class FlatBVH(_FlatBVHFields):
     """The flattened BVH (see the module docstring).
 
@@ -108,7 +154,8 @@ class FlatBVH(_FlatBVHFields):
 
     def __new__(cls, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, leaf_triangles,
                 root_bounds, vertices, triangles, width, root, robust, compact, nodes=None,
-                node_refs=None, root_node=None, coord_bound=None):
+                node_refs=None, root_node=None, coord_bound=None, blocks=None, block_prims=None,
+                leaf_block=None):
         width = int(width)
         if nodes is None:
             child_bounds = np.asarray(child_bounds, np.float32).reshape(-1, 6, width)
@@ -123,9 +170,13 @@ class FlatBVH(_FlatBVHFields):
                                    np.full((1, width), root, np.int32))
             lo, hi = root_bounds[:3].astype(np.float64), root_bounds[3:].astype(np.float64)
             coord_bound = np.maximum(np.abs(lo), np.abs(hi))
+            blocks, leaf_block = pack_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles,
+                                             bool(compact))
+            block_prims = blocks.view(np.int32)
         return super().__new__(cls, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref,
                                leaf_triangles, root_bounds, vertices, triangles, width, root,
-                               robust, compact, nodes, node_refs, root_node, coord_bound)
+                               robust, compact, nodes, node_refs, root_node, coord_bound, blocks,
+                               block_prims, leaf_block)
 
 
 def leaf_of(ref: int) -> int:
@@ -136,7 +187,7 @@ def leaf_of(ref: int) -> int:
 def bvh_nbytes(bvh: FlatBVH) -> int:
     """Bytes of the acceleration structure itself (the scene's vertex and index arrays excluded)."""
     return int(sum(a.nbytes for a in (bvh.nodes, bvh.leaf_offset, bvh.leaf_count, bvh.prim_ref,
-                                      bvh.leaf_triangles)))
+                                      bvh.leaf_triangles, bvh.blocks, bvh.leaf_block)))
 
 
 def _area(boxes: np.ndarray) -> np.ndarray:

@@ -57,8 +57,8 @@ from numba import carray, njit, prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .flat import NODE_ROWS, REF_ROW, FlatBVH
-from .pointers import stack_buffer_int32
+from .flat import BLOCK_ID_ROW, BLOCK_LANES, BLOCK_ROWS, NODE_ROWS, REF_ROW, FlatBVH
+from .pointers import stack_buffer_float64, stack_buffer_int32
 
 __all__ = ["ray_closest_hit", "ray_any_hit", "bvh_view", "ray_closest_hit_view", "ray_any_hit_view",
            "trace_closest", "trace_any", "STACK_SIZE"]
@@ -71,6 +71,9 @@ _TINY = 1e-30
 #: FMA's single rounding (one unit), plus a unit of slack; see ``_ray_constants``
 _BOX_ERROR = 4.0 * 2.0**-24
 _NO_HIT = -1
+#: leaves of at most this many triangles are tested one triangle at a time (measured faster
+#: than a Triangle4 block with two or three empty lanes)
+_SCALAR_LEAF = 2
 _FLT_MAX = np.float32(3.4028234663852886e38)
 
 
@@ -376,6 +379,77 @@ def _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, ref,
     return _moller_trumbore(v, ox, oy, oz, dx, dy, dz)
 
 
+@njit(cache=True, inline="always")
+def _block_moller_trumbore(blocks, block, ox, oy, oz, dx, dy, dz, lt, lu, lv):
+    """Möller–Trumbore on the four triangles of a leaf block at once (Triangle4 form).
+
+    The same float64 arithmetic, in the same order, as ``_moller_trumbore``, so the same
+    hits; without its early exits (every lane is computed, a bit mask says which hit).
+    Stores t, u, v per lane in ``lt``, ``lu``, ``lv``.
+    """
+    base = block * (BLOCK_ROWS * BLOCK_LANES)
+    mask = 0
+    for lane in range(BLOCK_LANES):
+        k = base + lane
+        ax = np.float64(blocks[k])
+        ay = np.float64(blocks[k + 4])
+        az = np.float64(blocks[k + 8])
+        e1x, e1y, e1z = blocks[k + 12] - ax, blocks[k + 16] - ay, blocks[k + 20] - az
+        e2x, e2y, e2z = blocks[k + 24] - ax, blocks[k + 28] - ay, blocks[k + 32] - az
+        px = dy * e2z - dz * e2y
+        py = dz * e2x - dx * e2z
+        pz = dx * e2y - dy * e2x
+        det = e1x * px + e1y * py + e1z * pz
+        inv = 1.0 / det if det != 0.0 else 0.0
+        sx, sy, sz = ox - ax, oy - ay, oz - az
+        u = (sx * px + sy * py + sz * pz) * inv
+        qx = sy * e1z - sz * e1y
+        qy = sz * e1x - sx * e1z
+        qz = sx * e1y - sy * e1x
+        w = (dx * qx + dy * qy + dz * qz) * inv
+        lt[lane] = (e2x * qx + e2y * qy + e2z * qz) * inv
+        lu[lane] = u
+        lv[lane] = w
+        ok = (det != 0.0) & (u >= 0.0) & (u <= 1.0) & (w >= 0.0) & (u + w <= 1.0)
+        mask |= np.int64(ok) << lane
+    return mask
+
+
+@njit(cache=True, inline="always")
+def _block_watertight(blocks, block, ox, oy, oz, kx, ky, kz, sx, sy, sz, lt, lu, lv):
+    """The watertight test (``_watertight``, same arithmetic) on a leaf block's four lanes."""
+    base = block * (BLOCK_ROWS * BLOCK_LANES)
+    o = (ox, oy, oz)
+    okx, oky, okz = o[kx], o[ky], o[kz]
+    rx, ry, rz = kx * BLOCK_LANES, ky * BLOCK_LANES, kz * BLOCK_LANES
+    mask = 0
+    for lane in range(BLOCK_LANES):
+        k = base + lane
+        ax = blocks[k + rx] - okx
+        ay = blocks[k + ry] - oky
+        az = blocks[k + rz] - okz
+        bx = blocks[k + 12 + rx] - okx
+        by = blocks[k + 12 + ry] - oky
+        bz = blocks[k + 12 + rz] - okz
+        cx = blocks[k + 24 + rx] - okx
+        cy = blocks[k + 24 + ry] - oky
+        cz = blocks[k + 24 + rz] - okz
+        ax, ay = ax - sx * az, ay - sy * az
+        bx, by = bx - sx * bz, by - sy * bz
+        cx, cy = cx - sx * cz, cy - sy * cz
+        e0 = cx * by - cy * bx
+        e1 = ax * cy - ay * cx
+        e2 = bx * ay - by * ax
+        mixed = ((e0 < 0.0) | (e1 < 0.0) | (e2 < 0.0)) & ((e0 > 0.0) | (e1 > 0.0) | (e2 > 0.0))
+        det = e0 + e1 + e2
+        safe = det if det != 0.0 else 1.0
+        lt[lane] = ((e0 * az + e1 * bz + e2 * cz) * sz) / safe
+        lu[lane] = e1 / safe
+        lv[lane] = e2 / safe
+        mask |= np.int64(~mixed & (det != 0.0)) << lane
+    return mask
+
+
 
 # --- single-ray kernels ----------------------------------------------------------------------
 
@@ -389,7 +463,8 @@ def _view(bvh):
             bvh.coord_bound[0], bvh.coord_bound[1], bvh.coord_bound[2],
             _data_pointer(bvh.leaf_offset), _data_pointer(bvh.leaf_count),
             _data_pointer(bvh.prim_ref), _data_pointer(bvh.leaf_triangles),
-            _data_pointer(bvh.triangles), _data_pointer(bvh.vertices), bvh.robust, bvh.compact)
+            _data_pointer(bvh.triangles), _data_pointer(bvh.vertices), bvh.robust, bvh.compact,
+            _data_pointer(bvh.blocks), _data_pointer(bvh.block_prims), _data_pointer(bvh.leaf_block))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -399,7 +474,7 @@ def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     ``counters`` is a pointer to the two int64 counters.
     """
     (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref,
-     leaf_triangles, tris, vs, robust, compact) = view
+     leaf_triangles, tris, vs, robust, compact, blocks, block_prims, leaf_block) = view
     rows, ray = _ray_constants(bound_x, bound_y, bound_z, ox, oy, oz, dx, dy, dz)
     kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz) if robust else (0, 1, 2, 0.0, 0.0, 1.0)
     best_t = tmax
@@ -413,6 +488,9 @@ def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     dist = carray(dist_p, 8)
     stack_ref = carray(stack_buffer_int32(STACK_SIZE), STACK_SIZE)
     stack_t = carray(_stack_buffer_float32(STACK_SIZE), STACK_SIZE)
+    lt = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)  # a leaf block's t, u, v
+    lu = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
+    lv = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
     if (_box_hits(root_node, 0, rows, ray, near32, far32, dist_p) & 1) == 0:
         counters[0] += 1
         return np.inf, _NO_HIT, 0.0, 0.0
@@ -476,17 +554,40 @@ def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 continue
         else:
             leaf = -1 - node
-            first = leaf_offset[leaf]
             count = leaf_count[leaf]
             tests += count
-            for r in range(first, first + count):
-                t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
-                                     ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
-                if t > tmin and t <= best_t and t < np.inf:
-                    prim = prim_ref[r]
-                    if t < best_t or best_prim == _NO_HIT or prim < best_prim:
-                        best_t, best_prim, best_u, best_v = t, prim, u, v
-                        far32 = _float32_up(best_t)
+            if compact or count <= _SCALAR_LEAF:
+                # index-only leaves gather each triangle's vertices; leaves of one or two
+                # triangles are faster tested one by one than as a block of four lanes
+                first = leaf_offset[leaf]
+                for r in range(first, first + count):
+                    t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
+                                         ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
+                    if t > tmin and t <= best_t and t < np.inf:
+                        prim = prim_ref[r]
+                        if t < best_t or best_prim == _NO_HIT or prim < best_prim:
+                            best_t, best_prim, best_u, best_v = t, prim, u, v
+                            far32 = _float32_up(best_t)
+            else:
+                # precomputed leaves: blocks of four triangles, tested lane-parallel
+                first = leaf_block[leaf]
+                for block in range(first, first + (count + BLOCK_LANES - 1) // BLOCK_LANES):
+                    if robust:
+                        hits = _block_watertight(blocks, block, ox, oy, oz, kx, ky, kz, sx, sy,
+                                                 sz, lt, lu, lv)
+                    else:
+                        hits = _block_moller_trumbore(blocks, block, ox, oy, oz, dx, dy, dz,
+                                                      lt, lu, lv)
+                    while hits != 0:
+                        lane = _cttz(hits)
+                        hits &= hits - 1
+                        t = lt[lane]
+                        if t > tmin and t <= best_t and t < np.inf:
+                            prim = block_prims[(block * BLOCK_ROWS + BLOCK_ID_ROW) * BLOCK_LANES
+                                               + lane]
+                            if t < best_t or best_prim == _NO_HIT or prim < best_prim:
+                                best_t, best_prim, best_u, best_v = t, prim, lu[lane], lv[lane]
+                                far32 = _float32_up(best_t)
         # pop the nearest entry that does not lie beyond the closest hit so far
         found = False
         while top > 0:
@@ -508,13 +609,16 @@ def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
 def _any_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """Occlusion of one ray on a ``_view`` of the BVH; see :func:`ray_any_hit`."""
     (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref,
-     leaf_triangles, tris, vs, robust, compact) = view
+     leaf_triangles, tris, vs, robust, compact, blocks, block_prims, leaf_block) = view
     rows, ray = _ray_constants(bound_x, bound_y, bound_z, ox, oy, oz, dx, dy, dz)
     kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz) if robust else (0, 1, 2, 0.0, 0.0, 1.0)
     near32 = _float32_down(tmin)
     far32 = _float32_up(tmax)
     dist_p = _stack_buffer_float32(8)
     stack_ref = carray(stack_buffer_int32(STACK_SIZE), STACK_SIZE)
+    lt = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
+    lu = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
+    lv = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
     counters[0] += 1
     if (_box_hits(root_node, 0, rows, ray, near32, far32, dist_p) & 1) == 0:
         return False
@@ -546,14 +650,37 @@ def _any_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 continue
         else:
             leaf = -1 - node
-            first = leaf_offset[leaf]
-            for r in range(first, first + leaf_count[leaf]):
-                tests += 1
-                t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
-                                     ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
-                if t > tmin and t < tmax:
-                    hit = True
-                    break
+            if compact or leaf_count[leaf] <= _SCALAR_LEAF:
+                first = leaf_offset[leaf]
+                for r in range(first, first + leaf_count[leaf]):
+                    tests += 1
+                    t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
+                                         ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
+                    if t > tmin and t < tmax:
+                        hit = True
+                        break
+            else:
+                count = leaf_count[leaf]
+                first = leaf_block[leaf]
+                for block in range(first, first + (count + BLOCK_LANES - 1) // BLOCK_LANES):
+                    if robust:
+                        hits = _block_watertight(blocks, block, ox, oy, oz, kx, ky, kz, sx, sy,
+                                                 sz, lt, lu, lv)
+                    else:
+                        hits = _block_moller_trumbore(blocks, block, ox, oy, oz, dx, dy, dz,
+                                                      lt, lu, lv)
+                    # the scalar loop's count: the block's triangles up to the first hit
+                    done = min(count - (block - first) * BLOCK_LANES, BLOCK_LANES)
+                    while hits != 0:
+                        lane = _cttz(hits)
+                        hits &= hits - 1
+                        if lt[lane] > tmin and lt[lane] < tmax:
+                            hit = True
+                            done = lane + 1
+                            break
+                    tests += done
+                    if hit:
+                        break
             if hit:
                 break
         if top == 0:
