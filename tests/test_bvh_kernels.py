@@ -152,6 +152,10 @@ def test_compare_hits_separates_ties_from_disagreements():
     assert split["tie_fraction"] == pytest.approx(1 / 6)
     assert split["disagree_fraction"] == pytest.approx(3 / 6)
     assert split["mismatch_fraction"] == pytest.approx(4 / 6)
+    # a hit just in front of the origin: Embree's float32 rays move it by float32 rounding
+    near = {"prim": np.array([3]), "t": np.array([2e-6])}
+    assert compare_hits(near, np.array([3]), np.array([2.3e-6]))["disagree_fraction"] == 1.0
+    assert compare_hits(near, np.array([3]), np.array([2.3e-6]), scale=1.0)["mismatch_fraction"] == 0
 
 
 def test_bench_trace_reads_a_scene_file(repo_root, capsys):

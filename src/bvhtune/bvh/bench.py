@@ -20,8 +20,9 @@ Records:
   branching factor (``EMBREE_LIKE``: leaves of about four triangles, as Embree's own scene
   builder makes), which separates the kernel's speed from the tree's;
 * ``tie_fraction``: rays where we hit another triangle than Embree at the same distance
-  (within 1e-4 relative: coplanar duplicates, shared edges), ``disagree_fraction`` every
-  other difference (a different triangle or distance, or a hit against a miss);
+  (coplanar duplicates, shared edges), ``disagree_fraction`` every other difference (a
+  different triangle or distance, or a hit against a miss); distances are the same within
+  1e-4 relative plus the float32 rounding of the rays given to Embree (``compare_hits``);
 * build: ``build_bvh`` (rtcBuildBVH with numba callbacks + flattening + node packing)
   against Embree's own ``rtcCommitScene`` at the same build quality, on a device with the
   same thread count, for the configuration and for the embree-like tree.
@@ -56,8 +57,13 @@ __all__ = ["EMBREE_LIKE", "incoherent_rays", "embree_commit_seconds", "compare_h
 
 #: the tree Embree's own scene builder makes (leaves of about four triangles), at any width
 EMBREE_LIKE = {"sahBlockSize": 4, "minLeafSize": 4, "maxLeafSize": 16}
-#: relative distance within which two hits on different triangles count as a tie
+#: relative distance within which two hits count as at the same place (same triangle: an
+#: agreement; another triangle: a tie)
 TIE_RTOL = 1e-4
+#: and the absolute part, in float32 units of the coordinates' magnitude: Embree is given
+#: the rays in float32, which moves a ray by that much (it matters for hits just in front
+#: of the origin, where a relative tolerance alone called them different)
+TIE_ATOL_ULPS = 16
 #: the ray origins' box is the mesh's grown by this fraction of its diagonal on every side
 RAY_BOX_MARGIN = 0.1
 
@@ -114,11 +120,13 @@ def _embree_commit(vertices, triangles, config: BuildConfig, threads, clocks) ->
     return elapsed
 
 
-def compare_hits(ours: dict, ref_prim, ref_t) -> dict:
+def compare_hits(ours: dict, ref_prim, ref_t, scale: float = 0.0) -> dict:
     """Split the rays where our closest hit differs from Embree's into ties and the rest.
 
-    A ray agrees when both miss, or both hit the same triangle at distances within
-    ``TIE_RTOL`` relative; it is a tie when both hit different triangles at such distances;
+    Two distances are the same when they differ by at most ``TIE_RTOL`` relative plus
+    ``TIE_ATOL_ULPS`` float32 units of ``scale`` (the largest coordinate magnitude of the
+    rays' origins and the mesh).  A ray agrees when both miss, or both hit the same triangle
+    at the same distance; it is a tie when both hit different triangles at the same distance;
     every other ray disagrees.
     """
     ref_prim = np.asarray(ref_prim).astype(np.int64)
@@ -127,7 +135,8 @@ def compare_hits(ours: dict, ref_prim, ref_t) -> dict:
     prim = np.asarray(ours["prim"], np.int64)
     both = (prim >= 0) & (ref_prim >= 0)
     close = np.zeros(len(prim), bool)
-    close[both] = np.isclose(np.asarray(ours["t"])[both], ref_t[both], rtol=TIE_RTOL, atol=0)
+    atol = TIE_ATOL_ULPS * 2.0**-24 * float(scale)
+    close[both] = np.isclose(np.asarray(ours["t"])[both], ref_t[both], rtol=TIE_RTOL, atol=atol)
     agree = (prim == ref_prim) & (close | (prim < 0))
     tie = (prim != ref_prim) & close
     n = max(1, len(prim))
@@ -210,8 +219,9 @@ def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, thread
     med_build = {name: float(np.median(x)) for name, x in builds.items()}
     ref = results["embree_robust"]
     ours = results["ours"]
-    agreement = compare_hits(ours, ref["primID"], ref["tfar"])
-    agreement_like = compare_hits(results["ours_embree_like"], ref["primID"], ref["tfar"])
+    scale = max(float(np.abs(origins).max()), float(np.abs(vertices).max()))
+    agreement = compare_hits(ours, ref["primID"], ref["tfar"], scale)
+    agreement_like = compare_hits(results["ours_embree_like"], ref["primID"], ref["tfar"], scale)
     mrays = lambda name: n_rays / med[name] / 1e6  # noqa: E731
     return {
         "triangles": int(len(triangles)),
