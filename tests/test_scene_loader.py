@@ -92,8 +92,18 @@ materials:
     ({"kd": [0.1] * 3, "ks": [0.8] * 3, "ns": 50.0}, "glossy"),
     ({"kd": [0.5] * 3, "ks": [0.2] * 3, "ns": 50.0, "illum": ["2"]}, "diffuse"),
     ({"ks": [0.9] * 3, "illum": ["3"]}, "specular"),
-    ({"ni": ["1.3"], "illum": ["4"]}, "dielectric"),
+    ({"ni": ["1.3"], "illum": ["4"], "d": ["0.5"]}, "dielectric"),
+    ({"ni": ["1.3"], "illum": ["7"], "tf": ["0.1", "0.1", "0.1"]}, "dielectric"),
+    # illum is a hint: glass modes with d = 1 and the exporters' Tf 1 1 1 (or none) are opaque
+    ({"kd": [0.5] * 3, "illum": ["4"]}, "diffuse"),
+    ({"kd": [0.5] * 3, "illum": ["4"], "d": ["1"], "tf": ["1", "1", "1"]}, "diffuse"),
+    ({"kd": [0.5] * 3, "illum": ["6"], "tf": ["0", "0", "0"]}, "diffuse"),
+    # a filter under a non-transparent illumination model passes nothing
+    ({"kd": [0.5] * 3, "illum": ["2"], "tf": ["0.1", "0.1", "0.1"]}, "diffuse"),
+    # a mirror mode without a specular colour would be black: not a mirror
+    ({"kd": [0.5] * 3, "ks": [0.0] * 3, "illum": ["3"]}, "diffuse"),
     ({"d": ["0.5"]}, "dielectric"),
+    ({"tr": ["0.25"]}, "dielectric"),
     ({"kd": [0.5] * 3, "ke": ["1", "2", "3"]}, "emissive"),
 ])
 def test_mtl_rules(kwargs, kind):

@@ -18,14 +18,16 @@ import math
 import numpy as np
 from numba import njit
 
+from bvhtune.scene.cameras import MIN_SIN_TO_UP
+
 __all__ = ["UP", "camera_frame", "primary_ray", "generate_rays"]
 
 #: the up vector of every camera (Table 2)
 UP = np.array([0.0, 1.0, 0.0])
 
-#: a view direction closer to the up vector than this (|sin| of the angle) has no
-#: well-defined orientation
-_MIN_SIN_TO_UP = 1e-6
+#: a view direction closer to the up vector than this has no orientation (defined once,
+#: with the scene's cameras, which refuse such a view when they are made)
+_MIN_SIN_TO_UP = MIN_SIN_TO_UP
 
 
 def camera_frame(camera, width: int, height: int) -> np.ndarray:

@@ -25,11 +25,15 @@ from scipy.interpolate import CubicHermiteSpline
 
 from bvhtune.atomic import write_csv_atomic
 
-__all__ = ["Camera", "UP", "CAMERA_COLUMNS", "camera_path", "read_cameras", "write_cameras",
+__all__ = ["Camera", "UP", "MIN_SIN_TO_UP", "CAMERA_COLUMNS", "camera_path", "read_cameras", "write_cameras",
            "write_csv_atomically", "default_camera_points"]
 
 #: the fixed up vector of every camera (Table 2)
 UP = (0.0, 1.0, 0.0)
+
+#: a view direction closer to the up vector than this (|sin| of the angle between them)
+#: has no well-defined orientation
+MIN_SIN_TO_UP = 1e-6
 
 #: columns of a camera table, in order
 CAMERA_COLUMNS = ("camera", "position_x", "position_y", "position_z",
@@ -62,6 +66,13 @@ class Camera:
         if np.array_equal(self.position, self.target):
             raise ValueError(f"camera position and target must differ, both are "
                              f"{self.position.tolist()}")
+        # Catch a view along the up vector here, where the camera is defined, not at render
+        # time: its orientation (Table 2: "relatively to an up vector (0,1,0)") is undefined
+        view = self.target - self.position
+        if np.linalg.norm(np.cross(view / np.linalg.norm(view), UP)) < MIN_SIN_TO_UP:
+            raise ValueError(f"camera looks along the up vector (0, 1, 0) (position "
+                             f"{self.position.tolist()}, target {self.target.tolist()}): its "
+                             f"orientation is undefined; move the target sideways")
 
     @property
     def forward(self) -> np.ndarray:

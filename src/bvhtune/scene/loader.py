@@ -37,6 +37,10 @@ Schema (``key: type = default``)::
                                     #   faces (p1 - p0) x (p2 - p0)
         material: str               # required: an emissive material
         name: str = light_<index>
+    ground:                         # = none; a square floor quad, the mesh "ground", facing +y
+      height: number = <lowest y of the scene's geometry>
+      size: number = <4 x the bounding-box diagonal>   # side, centred under the box's centre
+      material: str = default       # "default" or a material defined under materials
     environment:                    # = black (no environment light)
       top: [r, g, b] | number = 0   # radiance towards +y
       bottom: [r, g, b] | number = 0   # radiance towards -y (blended by direction y)
@@ -59,11 +63,20 @@ Decisions the paper leaves open:
 * **A missing .mtl** (``scenes/meshes/bunny.obj`` names one that does not exist) gives a
   warning, and the file's triangles get the ``default`` material (or the mesh's
   ``material``).
-* **OBJ/MTL -> renderer materials** (first rule that applies): ``Ke`` > 0 -> emissive
-  (emission Ke, albedo Kd); ``illum`` 4, 6, 7 or 9, or ``d`` < 1 (``Tr`` > 0) -> dielectric
-  (ior Ni when > 1, else 1.5; clear, ``Tf`` is ignored); ``illum`` 3, 5 or 8 -> specular
-  (albedo Ks); max Ks > max Kd with ``Ns`` > 0 -> glossy (albedo Ks, isotropic GGX alpha
+* **OBJ/MTL -> renderer materials**, read as the MTL specification means them (first rule
+  that applies): ``Ke`` > 0 -> emissive (emission Ke, albedo Kd); light passes, i.e.
+  dissolve ``d`` < 1 (or ``Tr`` > 0, ``Tr = 1 - d``), or a transparent ``illum`` (4, 6, 7, 9)
+  with a transmission filter ``Tf`` that is neither the exporters' default ``1 1 1`` nor
+  ``0 0 0`` (McGuire's glass sphere: ``illum 7``, ``Tf 0.1 0.1 0.1``, no ``d``) -> dielectric
+  (ior Ni when > 1, else 1.5; clear glass: the filter colour is not applied); ``illum`` 3, 5 or 8 (ray-traced reflection) with ``Ks`` > 0 -> specular (albedo
+  Ks); max Ks > max Kd with ``Ns`` > 0 -> glossy (albedo Ks, isotropic GGX alpha
   sqrt(2 / (Ns + 2)), the usual Phong-exponent conversion); otherwise diffuse (albedo Kd).
+  ``illum`` is a hint, not a class: many exporters write ``illum 4`` (glass) or 6, 7, 9 on
+  every opaque material beside ``d 1`` and ``Tf 1 1 1``, and those materials are read as
+  opaque. Where ``illum`` asks for a class the other values contradict (transparency with
+  ``d`` = 1 and no filter, a mirror with ``Ks`` = 0), one :class:`SceneWarning` per mesh file
+  counts the materials read otherwise, e.g. "19 materials have illum 4 but d = 1 and no
+  transmission filter Tf: read as opaque".
   Colours above 1 are clipped with a warning.
 * **glTF/GLB PBR materials**: emissiveFactor > 0 -> emissive; base-colour alpha < 1 ->
   dielectric; metallicFactor >= 0.5 -> specular when the GGX alpha (roughness squared) is
@@ -112,7 +125,9 @@ class SceneWarning(UserWarning):
     """Something in a scene was repaired or defaulted (missing .mtl, dropped triangles)."""
 
 
-_TOP_KEYS = {"name", "generator", "meshes", "materials", "lights", "environment", "cameras"}
+_TOP_KEYS = {"name", "generator", "meshes", "materials", "lights", "ground", "environment",
+             "cameras"}
+_GROUND_KEYS = {"height", "size", "material"}
 _GENERATOR_KEYS = {"name", "seed", "detail", "paper_detail", "settings"}
 _MESH_KEYS = {"file", "name", "material", "transform"}
 _TRANSFORM_KEYS = {"scale", "rotate", "translate", "matrix"}
@@ -211,9 +226,19 @@ def _clip_colour(values: np.ndarray, what: str, source: str) -> np.ndarray:
     return np.clip(values, 0.0, 1.0)
 
 
-def material_from_mtl(name: str, kwargs: dict, source: str = "<mtl>") -> Material:
+#: illum values whose illumination model includes transparency (MTL specification)
+_TRANSPARENT_ILLUM = (4, 6, 7, 9)
+#: illum values of a ray-traced mirror without transparency
+_MIRROR_ILLUM = (3, 5, 8)
+
+
+def material_from_mtl(name: str, kwargs: dict, source: str = "<mtl>",
+                      notes: dict[str, set[str]] | None = None) -> Material:
     """Map one parsed MTL material (trimesh's ``SimpleMaterial.kwargs``: lower-case keys)
-    onto a renderer material; the rules are in the module docstring."""
+    onto a renderer material; the rules are in the module docstring.
+
+    Where ``illum`` asks for a class the other values contradict, the material's name is
+    added to ``notes[reason]`` (when given), so that the caller can warn once per file."""
     kd = _mtl_vector(kwargs, "kd", (0.8, 0.8, 0.8))
     ks = _mtl_vector(kwargs, "ks", (0.0, 0.0, 0.0))
     ke = _mtl_vector(kwargs, "ke", (0.0, 0.0, 0.0))
@@ -222,16 +247,41 @@ def material_from_mtl(name: str, kwargs: dict, source: str = "<mtl>") -> Materia
     dissolve = _mtl_scalar(kwargs, "d", 1.0 - _mtl_scalar(kwargs, "tr", 0.0))
     illum = int(_mtl_scalar(kwargs, "illum", 2.0 if ks.max() > 0 else 1.0))
     where = f"{source}: material {name!r}"
+
+    def note(reason: str) -> None:
+        if notes is not None:
+            notes.setdefault(reason, set()).add(name)
+
     if ke.max() > 0:
         return Material(name, "emissive", _clip_colour(kd, "Kd", where), np.maximum(ke, 0.0))
-    if illum in (4, 6, 7, 9) or dissolve < 1.0:
+    # Light passes only where d, Tr or Tf say so; illum is a hint (module docstring)
+    tf = kwargs.get("tf")
+    filtered = False
+    if tf is not None:
+        tf = _mtl_vector(kwargs, "tf", (1.0, 1.0, 1.0))
+        filtered = illum in _TRANSPARENT_ILLUM and not np.all(tf >= 1.0) and tf.max() > 0.0
+    if dissolve < 1.0 or filtered:
         return Material(name, "dielectric", (1.0, 1.0, 1.0), ior=ni if ni > 1.0 else 1.5)
-    if illum in (3, 5, 8):
-        return Material(name, "specular", _clip_colour(ks, "Ks", where))
+    if illum in _TRANSPARENT_ILLUM:
+        note(f"illum {illum} but d = 1 and no transmission filter Tf: read as opaque")
+    if illum in _MIRROR_ILLUM:
+        if ks.max() > 0:
+            return Material(name, "specular", _clip_colour(ks, "Ks", where))
+        note(f"illum {illum} (mirror) but Ks = 0: read as not a mirror")
     if ks.max() > kd.max() and ns > 0:
         alpha = float(np.clip(math.sqrt(2.0 / (ns + 2.0)), 1e-3, 1.0))
         return Material(name, "glossy", _clip_colour(ks, "Ks", where), roughness=(alpha, alpha))
     return Material(name, "diffuse", _clip_colour(kd, "Kd", where))
+
+
+def _warn_material_notes(notes: dict[str, set[str]], where: str) -> None:
+    """One warning per mesh file that sums up the MTL materials read against their illum."""
+    if notes:
+        summary = "; ".join(f"{len(names)} material{'s' if len(names) != 1 else ''} "
+                            f"{'have' if len(names) != 1 else 'has'} {reason}"
+                            for reason, names in sorted(notes.items()))
+        warnings.warn(f"{where}: {summary} (the MTL's d, Tr and Ks decide; illum is a hint)",
+                      SceneWarning, stacklevel=4)
 
 
 def _material_from_pbr(name: str, mat, source: str) -> Material:
@@ -260,7 +310,7 @@ def _material_from_pbr(name: str, mat, source: str) -> Material:
     return Material(name, "diffuse", _clip_colour(colour[:3], "baseColor", where))
 
 
-def _file_material(visual, source: str) -> Material | None:
+def _file_material(visual, source: str, notes: dict[str, set[str]] | None = None) -> Material | None:
     """The material of a trimesh geometry's visual, or None when it carries none."""
     mat = getattr(visual, "material", None)
     if mat is None:
@@ -268,7 +318,7 @@ def _file_material(visual, source: str) -> Material | None:
     name = getattr(mat, "name", None) or "material"
     kwargs = getattr(mat, "kwargs", None)
     if kwargs:  # parsed from an MTL file
-        return material_from_mtl(name, kwargs, source)
+        return material_from_mtl(name, kwargs, source, notes)
     if type(mat).__name__ == "PBRMaterial":
         return _material_from_pbr(name, mat, source)
     return None
@@ -361,17 +411,21 @@ def _transform_matrix(check: _Checker, spec, key: str) -> np.ndarray:
     return m
 
 
-def _load_mesh_file(path: Path, prefix: str, transform: np.ndarray):
+def _load_mesh_file(path: Path, prefix: str, transform: np.ndarray, where: str | None = None):
     """Read one mesh file through trimesh.  Returns a list of parts
-    ``(mesh name, vertices (V,3) float64, triangles (T,3) int64, Material or None)``."""
+    ``(mesh name, vertices (V,3) float64, triangles (T,3) int64, Material or None)``.
+
+    ``where`` starts every message: the scene file, the ``meshes[i]`` key and the mesh file
+    (just the mesh file when it is loaded on its own)."""
     import trimesh  # imported here: trimesh is only needed for real mesh files
 
+    where = where or str(path)
     source: Any = str(path)
     kwargs: dict[str, Any] = {}
     if path.suffix.lower() == ".obj":
         data = path.read_bytes()
         for name in _missing_mtl_files(data, path):
-            warnings.warn(f"{path}: material library {name} not found; its triangles get the "
+            warnings.warn(f"{where}: material library {name} not found; its triangles get the "
                           f"default material", SceneWarning, stacklevel=3)
         fixed = _normalised_obj(data)
         if fixed is not None:
@@ -381,10 +435,11 @@ def _load_mesh_file(path: Path, prefix: str, transform: np.ndarray):
     try:
         loaded = trimesh.load(source, force="scene", process=False, **kwargs)
     except Exception as exc:  # trimesh raises many types for unreadable files
-        raise SceneFileError(f"{path}: cannot read mesh file ({type(exc).__name__}: {exc})") \
+        raise SceneFileError(f"{where}: cannot read mesh file ({type(exc).__name__}: {exc})") \
             from None
     parts = []
     skipped = 0
+    notes: dict[str, set[str]] = {}
     for node in loaded.graph.nodes_geometry:
         node_transform, geometry_name = loaded.graph[node]
         geometry = loaded.geometry[geometry_name]
@@ -395,19 +450,23 @@ def _load_mesh_file(path: Path, prefix: str, transform: np.ndarray):
         faces = np.asarray(geometry.faces, dtype=np.int64).reshape(-1, 3)
         if not np.all(np.isfinite(vertices)):
             bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
-            raise SceneFileError(f"{path}: {bad} vertices of {geometry_name!r} are NaN or "
+            raise SceneFileError(f"{where}: {bad} vertices of {geometry_name!r} are NaN or "
                                  f"infinite")
         if len(faces) == 0:
             continue
         m = transform @ np.asarray(node_transform, dtype=np.float64)
         vertices = vertices @ m[:3, :3].T + m[:3, 3]
-        material = _file_material(geometry.visual, str(path))
+        material = _file_material(geometry.visual, str(path), notes)
         mesh_name = f"{prefix}/{geometry_name}" if len(loaded.graph.nodes_geometry) > 1 or \
             geometry_name != path.name else prefix
         parts.append((mesh_name, vertices, faces, material))
+    _warn_material_notes(notes, where)
     if skipped:
-        warnings.warn(f"{path}: skipped {skipped} non-triangle geometries (points or lines)",
+        warnings.warn(f"{where}: skipped {skipped} non-triangle geometries (points or lines)",
                       SceneWarning, stacklevel=3)
+    if not parts:
+        # an empty file beside other meshes would otherwise vanish without a word
+        raise SceneFileError(f"{where}: the mesh file holds no triangles")
     return parts
 
 
@@ -520,8 +579,9 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
     environment = _parse_environment(check, spec.get("environment"))
     cameras = _parse_cameras(check, spec.get("cameras"))
 
-    # parts: (mesh name, vertices, triangles, material name, defining Material or None)
+    # parts: (mesh name, vertices, triangles, material name, defining Material or None, key)
     parts: list[tuple[str, np.ndarray, np.ndarray, str, Material | None, str]] = []
+    sources: dict[str, str] = {}  # meshes[i] -> what its messages name
     if "generator" in spec:
         gen = check.mapping(spec["generator"], "generator", _GENERATOR_KEYS, ("name",))
         gen_name = check.string(gen["name"], "generator.name")
@@ -545,6 +605,7 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
         generated = result
     else:
         generated = None
+        bare_mesh = path.suffix.lower() in MESH_SUFFIXES
         for i, entry in enumerate(check.sequence(spec["meshes"], "meshes", 1)):
             key = f"meshes[{i}]"
             entry = check.mapping(entry, key, _MESH_KEYS, ("file",))
@@ -562,7 +623,8 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
                     check.fail(f"{key}.material", f"material {override!r} is not defined "
                                                   f"under materials")
             transform = _transform_matrix(check, entry.get("transform"), f"{key}.transform")
-            for mesh_name, v, t, mat in _load_mesh_file(file, prefix, transform):
+            sources[key] = str(file) if bare_mesh else f"{path}: {key} (mesh file {file})"
+            for mesh_name, v, t, mat in _load_mesh_file(file, prefix, transform, sources[key]):
                 if override is not None:
                     parts.append((mesh_name, v, t, override, None, key))
                 elif mat is None:
@@ -584,10 +646,31 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
         light_name = check.string(light.get("name", f"light_{i}"), f"{key}.name")
         parts.append((light_name, quad, np.array([[0, 1, 2], [0, 2, 3]]), mat, None, key))
 
-    return _assemble(path, name, parts, generated, yaml_materials, environment, cameras)
+    if "ground" in spec:
+        parts.append(_ground_part(check, spec.get("ground") or {}, parts, yaml_materials))
+    return _assemble(path, name, parts, generated, yaml_materials, environment, cameras, sources)
 
 
-def _assemble(path, name, parts, generated, yaml_materials, environment, cameras) -> Scene:
+def _ground_part(check: _Checker, spec, parts, yaml_materials):
+    """The ``ground`` quad: many single objects need a floor to stand on (and to shadow)."""
+    spec = check.mapping(spec, "ground", _GROUND_KEYS)
+    vertices = np.concatenate([np.asarray(v, dtype=np.float64).reshape(-1, 3) for _, v, *_ in parts])
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    diagonal = float(np.linalg.norm(hi - lo)) or 1.0
+    height = check.number(spec.get("height", float(lo[1])), "ground.height")
+    size = check.number(spec.get("size", 4.0 * diagonal), "ground.size", positive=True)
+    material = check.string(spec.get("material", DEFAULT_MATERIAL.name), "ground.material")
+    if material != DEFAULT_MATERIAL.name and material not in yaml_materials:
+        check.fail("ground.material", f"material {material!r} is not defined under materials")
+    cx, cz, half = 0.5 * (lo[0] + hi[0]), 0.5 * (lo[2] + hi[2]), 0.5 * size
+    # corners in this order make (p1 - p0) x (p2 - p0) point up (+y)
+    quad = np.array([[cx - half, height, cz - half], [cx - half, height, cz + half],
+                     [cx + half, height, cz + half], [cx + half, height, cz - half]])
+    return ("ground", quad, np.array([[0, 1, 2], [0, 2, 3]]), material, None, "ground")
+
+
+def _assemble(path, name, parts, generated, yaml_materials, environment, cameras,
+              sources: dict[str, str] | None = None) -> Scene:
     """Merge the parts into one Scene: material table, degenerate-triangle removal,
     vertex compaction, validation."""
     materials: list[Material] = []
@@ -614,6 +697,7 @@ def _assemble(path, name, parts, generated, yaml_materials, environment, cameras
         return material_ids[mat_name]
 
     vertex_blocks, triangle_blocks, mesh_blocks, material_blocks = [], [], [], []
+    part_keys: list[str] = []  # the scene-file key of every triangle block
     mesh_names: list[str] = []
     mesh_ids: dict[str, int] = {}
     offset = 0
@@ -638,6 +722,7 @@ def _assemble(path, name, parts, generated, yaml_materials, environment, cameras
                                            dtype=np.int64))
         vertex_blocks.append(np.asarray(v, dtype=np.float64))
         triangle_blocks.append(np.asarray(t, dtype=np.int64) + offset)
+        part_keys.append(key)
         offset += len(v)
     if not triangle_blocks or sum(len(t) for t in triangle_blocks) == 0:
         raise SceneFileError(f"{path}: the scene has no triangles")
@@ -656,8 +741,15 @@ def _assemble(path, name, parts, generated, yaml_materials, environment, cameras
     keep = _non_degenerate(vertices, triangles, areas)
     dropped = int(len(triangles) - np.count_nonzero(keep))
     if dropped:
-        warnings.warn(f"{path}: dropped {dropped} degenerate (zero-area) triangle"
-                      f"{'s' if dropped != 1 else ''}", SceneWarning, stacklevel=3)
+        # one warning per scene-file entry, naming its mesh file where it has one
+        block_of = np.repeat(np.arange(len(triangle_blocks)), [len(t) for t in triangle_blocks])
+        per_key: dict[str, int] = {}
+        for block in block_of[~keep]:
+            per_key[part_keys[block]] = per_key.get(part_keys[block], 0) + 1
+        for key, count in per_key.items():
+            where = (sources or {}).get(key, f"{path}: {key}" if key != "generator" else str(path))
+            warnings.warn(f"{where}: dropped {count} degenerate (zero-area) triangle"
+                          f"{'s' if count != 1 else ''}", SceneWarning, stacklevel=3)
         triangles, tri_mesh, tri_material = triangles[keep], tri_mesh[keep], tri_material[keep]
         areas = areas[keep]
         if len(triangles) == 0:
