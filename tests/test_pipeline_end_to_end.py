@@ -9,6 +9,7 @@ what it made and that a plotting change reruns only plotting rules.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import shutil
@@ -129,11 +130,26 @@ def test_tables_have_the_expected_rows(workflow):
     assert (recommended["iteration"] == -1).all()
     converged = pd.read_csv(r / "metrics" / "converged_speedups.csv")
     assert len(converged) == len(scenes) * n_cameras * len(objectives)
+    # the two predictors, and the RBF model with the other step rule beside them
+    also = c["evaluation"]["rbf"].get("also_step")
+    predictors = {"nearest", "rbf"} | ({f"rbf_{also}"} if also else set())
     metrics = pd.read_csv(r / "metrics" / "predictor_metrics.csv")
-    assert len(metrics) == splits * len(scenes) * n_valid * 2 * len(objectives)
+    assert set(metrics["predictor"]) == predictors
+    assert len(metrics) == splits * len(scenes) * n_valid * len(predictors) * len(objectives)
     summary = pd.read_csv(r / "metrics" / "summary.csv")
-    assert len(summary) == len(objectives) * 2 * (len(scenes) + 1)
+    assert len(summary) == len(objectives) * len(predictors) * (len(scenes) + 1)
     assert set(summary["scene"]) == set(scenes) | {"all"}
+    # the same evaluation under every other camera normalisation, with its own metrics
+    own = c["indicators"]["camera_normalisation"]
+    assert set(pd.read_csv(r / scenes[0] / "indicators.csv")["camera_normalisation"]) == {own}
+    for reading in c["evaluation"]["camera_normalisations"]:
+        if reading == own:
+            continue
+        info = json.loads((r / "camera_normalisation" / reading / "evaluation"
+                           / "evaluation.json").read_text())
+        assert info["camera_normalisation"] == reading
+        other = pd.read_csv(r / "camera_normalisation" / reading / "metrics" / "summary.csv")
+        assert len(other) == len(summary)
 
 
 def _finite(values) -> bool:
@@ -184,9 +200,16 @@ def test_summary_puts_our_numbers_beside_the_papers(workflow):
         assert paper_value in text, paper_value
     rows = [line for line in text.splitlines() if line.startswith("| Geo-mean speedup")]
     assert len(rows) == 4
-    for row in rows:  # our value is a number, not a placeholder
+    for row in rows:  # our value is a number, not a placeholder (marked when N differs)
         ours = row.rstrip(" |").rsplit("|", 1)[1].strip()
-        assert math.isfinite(float(ours)), row
+        number, *mark = ours.split()
+        assert math.isfinite(float(number)), row
+        assert mark == (["†"] if workflow.config["search"]["iterations"] != 80 else []), row
+    assert f"| Iterations per search N | §5.2.1 | 80 | {workflow.config['search']['iterations']} |" \
+        in text
+    assert "Convergence: " in text and "in the last 10% of their iterations" in text
+    assert "## RBF step rule" in text and "| rbf_bounded |" in text
+    assert "## Camera normalisation" in text and "scene (profile)" in text
     for scene in workflow.config["scenes"]:
         assert f"over the recommended one, {scene}" in text
     from bvhtune.plots.summary import machine_info
