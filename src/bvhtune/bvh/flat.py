@@ -108,17 +108,26 @@ def pack_nodes(child_bounds: np.ndarray, child_ref: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def _fill_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, leaf_block, blocks, ids):
+    """Write every block whole (lanes past a leaf's end: zero triangles, id -1) in one pass."""
     b = 0
     for leaf in range(leaf_count.shape[0]):
         leaf_block[leaf] = b
         first = leaf_offset[leaf]
-        for k in range(leaf_count[leaf]):
-            r = first + k
-            lane = k % BLOCK_LANES
-            for row in range(9):
-                blocks[b + k // BLOCK_LANES, row, lane] = leaf_triangles[r, row]
-            ids[b + k // BLOCK_LANES, BLOCK_ID_ROW, lane] = prim_ref[r]
-        b += (leaf_count[leaf] + BLOCK_LANES - 1) // BLOCK_LANES
+        count = leaf_count[leaf]
+        for k in range(0, count, BLOCK_LANES):
+            for lane in range(BLOCK_LANES):
+                if k + lane < count:
+                    r = first + k + lane
+                    for row in range(9):
+                        blocks[b, row, lane] = leaf_triangles[r, row]
+                    ids[b, BLOCK_ID_ROW, lane] = prim_ref[r]
+                else:
+                    for row in range(9):
+                        blocks[b, row, lane] = 0.0
+                    ids[b, BLOCK_ID_ROW, lane] = -1
+                for row in range(BLOCK_ID_ROW + 1, BLOCK_ROWS):
+                    ids[b, row, lane] = 0
+            b += 1
 
 
 def pack_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, compact: bool):
@@ -129,17 +138,15 @@ def pack_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, compact: bool
     ``leaf_block[i] ..`` (``ceil(leaf_count[i] / 4)`` of them); unused lanes are zero
     triangles, which no ray hits.  ``compact`` leaves keep only the references: no blocks.
     """
-    counts = np.asarray(leaf_count, np.int64)
     if compact:
         return (_aligned_empty((0, BLOCK_ROWS, BLOCK_LANES), np.float32),
                 np.zeros(0, np.int32))
+    counts = np.asarray(leaf_count, np.int64)
     n_blocks = int(((counts + BLOCK_LANES - 1) // BLOCK_LANES).sum())
     blocks = _aligned_empty((n_blocks, BLOCK_ROWS, BLOCK_LANES), np.float32)
-    blocks[...] = 0.0
-    ids = blocks.view(np.int32)
-    ids[:, BLOCK_ID_ROW] = -1
     leaf_block = np.empty(len(counts), np.int32)
-    _fill_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, leaf_block, blocks, ids)
+    _fill_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, leaf_block, blocks,
+                 blocks.view(np.int32))
     return blocks, leaf_block
 
 

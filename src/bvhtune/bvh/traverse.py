@@ -20,8 +20,16 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   push them and sort only the new entries by distance, then continue with the nearest;
 * node records are 64-byte aligned, bounds and child references together
   (:mod:`bvhtune.bvh.flat`);
-* leaves are tested one triangle at a time in float64 (Möller–Trumbore, or the watertight
-  test in robust mode).
+* precomputed leaves (``compact=False``) of three or more triangles are tested as
+  structure-of-arrays blocks of four (Embree's Triangle4, :func:`~bvhtune.bvh.flat.pack_blocks`),
+  all four lanes at once in float64 vector code, branch-free, with the hit lanes as a bit
+  mask; smaller leaves and index-only leaves (``compact=True``) one triangle at a time.
+  Both forms do the same float64 arithmetic in the same order (Möller–Trumbore, or the
+  watertight test in robust mode), so they return the same hits: float64 because the hits
+  must equal a float64 brute force (tests/naive.py) to 1e-12;
+* the kernels read the BVH through data pointers (``_view``), taken once per chunk of rays
+  or image tile: numba takes a reference (two atomic operations) on every array it binds,
+  which per ray cost about a third of the traversal time.
 
 The float32 box test is *conservative*: each slab distance is moved outwards by a per-ray
 bound on its rounding error (``_BOX_ERROR``, see ``_ray_constants``), the query interval is
@@ -42,7 +50,10 @@ Two intersection modes (Table 1 ``robust``), which differ only in the triangle t
 * robust: the watertight ray/triangle test of Woop, Benthin and Wald (JCGT 2013), which
   never lets a ray slip between triangles sharing an edge.
 
-The box test is the same conservative float32 test in both modes.
+The box test is the same conservative float32 test in both modes, so ``robust`` changes
+neither the tree nor the traversal order: only which triangle a ray hits at an edge or a
+vertex, and the last bits of the hit distances (and through them, rarely, which boxes lie
+beyond the closest hit so far, so the counters).
 
 Ties (two triangles at exactly the same distance, e.g. at a shared edge) are broken by the
 smaller triangle id, so the closest hit does not depend on the order nodes are visited in:
