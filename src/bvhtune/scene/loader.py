@@ -48,6 +48,12 @@ Schema (``key: type = default``)::
       - position: [x, y, z]         # required           (cameras.default_camera_points)
         target: [x, y, z]           # required
         vertical_fov: number = 45   # degrees
+    cameras: auto                   # or: generated from the geometry (bvhtune.scene.autopath)
+    cameras:                        #   with settings:
+      kind: orbit | walk = <walk if the geometry encloses its centre, else orbit>
+      n: int = 6                    # control points
+      margin: number = <5% of the bounding-box diagonal>   # walk: distance kept from triangles
+      vertical_fov: number = 60
 
 An unknown key, a missing required key, a value of the wrong type, a missing mesh file, a
 material name that nothing defines, NaN or infinite vertices, and a scene without triangles
@@ -135,6 +141,17 @@ _MATERIAL_KEYS = {"kind", "albedo", "emission", "ior", "roughness"}
 _LIGHT_KEYS = {"corners", "material", "name"}
 _ENVIRONMENT_KEYS = {"top", "bottom"}
 _CAMERA_KEYS = {"position", "target", "vertical_fov"}
+_AUTO_CAMERA_KEYS = {"kind", "n", "margin", "vertical_fov"}
+
+
+@dataclasses.dataclass(frozen=True)
+class _AutoCameras:
+    """``cameras: auto``: control points generated once the geometry is known."""
+
+    kind: str | None = None
+    n: int = 6
+    margin: float | None = None
+    vertical_fov: float = 60.0
 
 
 # ------------------------------------------------------------------------ value checks
@@ -499,9 +516,24 @@ def _parse_materials(check: _Checker, spec) -> dict[str, Material]:
     return materials
 
 
-def _parse_cameras(check: _Checker, spec) -> list[Camera] | None:
+def _parse_cameras(check: _Checker, spec) -> list[Camera] | _AutoCameras | None:
     if spec is None:
         return None
+    if spec == "auto" or isinstance(spec, dict):
+        from bvhtune.scene.autopath import PATH_KINDS
+
+        spec = check.mapping({} if spec == "auto" else spec, "cameras", _AUTO_CAMERA_KEYS)
+        kind = spec.get("kind")
+        if kind is not None and kind not in PATH_KINDS:
+            check.fail("cameras.kind", f"must be one of {', '.join(PATH_KINDS)}, got {kind!r}")
+        n = check.integer(spec.get("n", 6), "cameras.n", minimum=2)
+        margin = spec.get("margin")
+        if margin is not None:
+            margin = check.number(margin, "cameras.margin", positive=True)
+        fov = check.number(spec.get("vertical_fov", 60.0), "cameras.vertical_fov", positive=True)
+        if not fov < 180.0:
+            check.fail("cameras.vertical_fov", f"must be below 180 degrees, got {fov!r}")
+        return _AutoCameras(kind, n, margin, fov)
     cams = []
     for i, c in enumerate(check.sequence(spec, "cameras", 1)):
         key = f"cameras[{i}]"
@@ -772,6 +804,14 @@ def _assemble(path, name, parts, generated, yaml_materials, environment, cameras
     if cameras is None:
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
         cameras = default_camera_points(np.stack([lo, hi]))
+    elif isinstance(cameras, _AutoCameras):
+        from bvhtune.scene.autopath import auto_camera_points
+
+        try:
+            cameras = auto_camera_points(vertices, triangles, cameras.kind, cameras.n,
+                                         cameras.margin, cameras.vertical_fov)
+        except ValueError as exc:
+            raise SceneFileError(f"{path}: cameras: {exc}") from None
     try:
         scene = Scene(name=name, vertices=vertices, triangles=triangles, triangle_mesh=tri_mesh,
                       triangle_material=tri_material, mesh_names=mesh_names,
