@@ -20,10 +20,11 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   push them and sort only the new entries by distance, then continue with the nearest;
 * node records are 64-byte aligned, bounds and child references together
   (:mod:`bvhtune.bvh.flat`);
-* precomputed leaves (``compact=False``) of three or more triangles are tested as
-  structure-of-arrays blocks of four (Embree's Triangle4, :func:`~bvhtune.bvh.flat.pack_blocks`),
-  all four lanes at once in float64 vector code, branch-free, with the hit lanes as a bit
-  mask; smaller leaves and index-only leaves (``compact=True``) one triangle at a time.
+* precomputed leaves (``compact=False``) are tested as structure-of-arrays blocks of four
+  triangles (Embree's Triangle4, :func:`~bvhtune.bvh.flat.pack_blocks`), all four lanes at
+  once in float64 vector code, branch-free, with the hit lanes as a bit mask (measured
+  faster than one triangle at a time even for leaves of one triangle); index-only leaves
+  (``compact=True``) gather and test one triangle at a time.
   Both forms do the same float64 arithmetic in the same order (Möller–Trumbore, or the
   watertight test in robust mode), so they return the same hits: float64 because the hits
   must equal a float64 brute force (tests/naive.py) to 1e-12;
@@ -82,9 +83,6 @@ _TINY = 1e-30
 #: FMA's single rounding (one unit), plus a unit of slack; see ``_ray_constants``
 _BOX_ERROR = 4.0 * 2.0**-24
 _NO_HIT = -1
-#: leaves of at most this many triangles are tested one triangle at a time (measured faster
-#: than a Triangle4 block with two or three empty lanes)
-_SCALAR_LEAF = 2
 _FLT_MAX = np.float32(3.4028234663852886e38)
 
 
@@ -567,9 +565,8 @@ def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
             leaf = -1 - node
             count = leaf_count[leaf]
             tests += count
-            if compact or count <= _SCALAR_LEAF:
-                # index-only leaves gather each triangle's vertices; leaves of one or two
-                # triangles are faster tested one by one than as a block of four lanes
+            if compact:
+                # index-only leaves: gather each triangle's vertices, one at a time
                 first = leaf_offset[leaf]
                 for r in range(first, first + count):
                     t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
@@ -661,7 +658,7 @@ def _any_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 continue
         else:
             leaf = -1 - node
-            if compact or leaf_count[leaf] <= _SCALAR_LEAF:
+            if compact:
                 first = leaf_offset[leaf]
                 for r in range(first, first + leaf_count[leaf]):
                     tests += 1
