@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "scenes"
+#: the real test meshes, inside the repository (scenes/meshes/SOURCES.md)
+MESHES = Path(__file__).resolve().parents[1] / "scenes" / "meshes"
 
 
 @lru_cache(maxsize=None)
@@ -32,7 +33,7 @@ def load(name: str):
         c = a + rng.normal(size=(400, 3)) * 0.05
         vertices = np.stack([a, b, c], axis=1).reshape(-1, 3)
         return vertices.astype(np.float32), np.arange(1200, dtype=np.int32).reshape(-1, 3)
-    mesh = trimesh.load(SHARED / name, force="mesh", process=False)
+    mesh = trimesh.load(MESHES / name, force="mesh", process=False)
     return np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.int32)
 
 

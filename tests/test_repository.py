@@ -48,7 +48,8 @@ def test_no_file_refers_to_a_folder_beside_the_clone(folder):
         if path == Path(__file__).resolve():
             continue
         for number, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
-            if re.search(r"(\.\./)+shared\b|/work/shared|shared/scenes", line):
+            # "../shared", an absolute /work/shared, or a path built as ... / "shared" / ...
+            if re.search(r"(\.\./)+shared\b|/work/shared|shared/scenes|/ *[\"']shared[\"']", line):
                 offenders.append(f"{path.relative_to(REPO)}:{number}: {line.strip()}")
     assert not offenders, "paths that leave the repository:\n" + "\n".join(offenders)
 

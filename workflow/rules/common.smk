@@ -103,6 +103,11 @@ def _hardware_threads():
         return os.cpu_count() or 1
 
 
+def note(message):
+    """A decision the workflow took for the user, printed once before any job runs."""
+    print(f"note: {message}", file=sys.stderr)
+
+
 def _check_config():
     """What the schema cannot say: names that must refer to configured things, and
     limits of this machine."""
@@ -133,10 +138,12 @@ def _check_config():
             )
     for figure in ("fig2", "fig5"):
         if FIGURES[figure]["scene"] not in SCENES:
-            raise ValueError(
+            # a profile whose scene list changed still runs: the figure shows the first scene
+            note(
                 f"config figures.{figure}.scene: {FIGURES[figure]['scene']!r} is not among "
-                f"the scenes {SCENES}"
+                f"the scenes {SCENES}; {figure} shows {SCENES[0]!r}"
             )
+            FIGURES[figure]["scene"] = SCENES[0]
     if FIGURES["fig2"]["camera"] >= N_CAMERAS:
         raise ValueError(
             f"config figures.fig2.camera: {FIGURES['fig2']['camera']} but there are "

@@ -47,13 +47,18 @@ TRADEOFF_RBF = (
     f" --step {EVALUATION['rbf']['step']}"
 )
 
-# What the schema cannot say: names that must refer to configured things.
+# What the schema cannot say: names that must refer to configured things.  A profile in
+# which only `scenes:` changed still runs: a study's scenes that are not configured are
+# left out, and a study left with none runs on every configured scene (with a note).
 for _study, _scenes in TRADEOFF_SCENES.items():
-    if set(_scenes) - set(SCENES):
-        raise ValueError(
-            f"config tradeoffs.{_study}.scenes: {sorted(set(_scenes) - set(SCENES))} are "
-            f"not among the scenes {SCENES}"
+    _missing = sorted(set(_scenes) - set(SCENES))
+    if _missing:
+        _kept = [s for s in _scenes if s in SCENES] or SCENES
+        note(
+            f"config tradeoffs.{_study}.scenes: {_missing} are not among the scenes "
+            f"{SCENES}; the study runs on {_kept}"
         )
+        TRADEOFF_SCENES[_study] = _kept
 for _study, _objectives in TRADEOFF_OBJECTIVES.items():
     if set(_objectives) - set(OBJECTIVES):
         raise ValueError(
@@ -66,10 +71,13 @@ if "render_cost" in TRADEOFF_OBJECTIVES["repeats"]:
         "config tradeoffs.repeats.objectives: render_cost is deterministic; repeats only "
         "change timings"
     )
-if "warm" in TRADEOFFS["hybrid"]["starts"] and len(SCENES) < 2:
-    raise ValueError(
+#: the hybrid run's starts; the warm start learns from the other scenes' baselines
+HYBRID_STARTS = list(TRADEOFFS["hybrid"]["starts"])
+if "warm" in HYBRID_STARTS and len(SCENES) < 2:
+    HYBRID_STARTS = [s for s in HYBRID_STARTS if s != "warm"] or ["empty"]
+    note(
         "config tradeoffs.hybrid.starts: the warm start learns from the other scenes' "
-        "baselines, which needs at least two scenes"
+        f"baselines, and there is only one scene; it is skipped (starts: {HYBRID_STARTS})"
     )
 
 
@@ -107,7 +115,7 @@ rule tradeoff_hybrid_run:
         objectives=" ".join(TRADEOFF_OBJECTIVES["hybrid"]),
         epsilons=" ".join(map(str, TRADEOFFS["epsilons"])),
         predictors=" ".join(map(str, TRADEOFFS["hybrid"]["predictors"])),
-        starts=" ".join(map(str, TRADEOFFS["hybrid"]["starts"])),
+        starts=" ".join(map(str, HYBRID_STARTS)),
         runs=TRADEOFFS["hybrid"]["runs"],
         seed=TRADEOFFS["hybrid"]["seed"],
         rbf=TRADEOFF_RBF,

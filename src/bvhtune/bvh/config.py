@@ -13,8 +13,9 @@ three flags are realised as follows (see README, "The eleven parameters"):
   area) that traversal benefits from.
 * ``compact`` -> leaf storage: ``True`` keeps leaves index-only (vertices gathered at hit
   time, less memory); ``False`` precomputes per-leaf triangle data (faster, more memory).
-* ``robust``  -> intersection: ``True`` uses a watertight ray/triangle test and conservative
-  box tests; ``False`` Möller–Trumbore and plain slabs.
+* ``robust``  -> intersection: ``True`` uses the watertight ray/triangle test, ``False``
+  Möller–Trumbore; the box test is the same conservative float32 test in both (what exactly
+  changes: the docstring of :mod:`bvhtune.bvh.traverse`).
 """
 
 from __future__ import annotations
@@ -89,7 +90,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("compact", "bool", False,
                   description="index-only leaves (less memory) instead of precomputed triangles"),
     ParameterSpec("robust", "bool", False,
-                  description="watertight triangle test and conservative box tests"),
+                  description="watertight triangle test (the box test is the same in both)"),
 )
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(p.name for p in PARAMETERS)
