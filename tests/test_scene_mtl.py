@@ -129,3 +129,21 @@ def test_ground_checks_its_values(tmp_path):
     ground = scene.mesh_names.index("ground")
     v = scene.vertices[scene.triangles[scene.triangle_mesh == ground]]
     assert np.all(v[..., 1] == -2.0) and float(v[..., 2].max() - v[..., 2].min()) == 10.0
+
+
+def test_render_json_carries_the_loader_warnings(tmp_path, capsys):
+    from bvhtune.cli.main import main
+
+    path = scene_file(tmp_path, "meshes:\n  - file: DATA/exporter_glass_modes.obj\n"
+                                "  - file: DATA/one_degenerate.obj\n")
+    out = tmp_path / "frame.png"
+    assert main(["render", "--scene", str(path), "--width", "8", "--height", "6", "--spp", "1",
+                 "--out", str(out), "--json"]) == 0
+    import json
+    record = json.loads(capsys.readouterr().out)
+    assert any("illum is a hint" in w for w in record["warnings"])
+    assert any("one_degenerate.obj" in w and "dropped 1 degenerate" in w for w in record["warnings"])
+    # without --json the same warnings go to stderr
+    assert main(["render", "--scene", str(path), "--width", "8", "--height", "6", "--spp", "1",
+                 "--out", str(out)]) == 0
+    assert "warning: " in capsys.readouterr().err

@@ -28,16 +28,23 @@ def _config(text: str | None):
 
 
 def _load(args):
+    """The scene, and the loader's warnings as text: with ``--json`` they go into the JSON
+    object (stdout stays one object), otherwise to stderr as ``warning: ...`` lines."""
+    import sys
     import warnings
 
     from bvhtune.cli.limits import check_detail
     from bvhtune.scene.loader import load_scene
 
     check_detail(args.scene, args.detail)
-    with warnings.catch_warnings():
-        if getattr(args, "json", False):
-            warnings.simplefilter("ignore")   # keep stdout/stderr clean for the JSON consumer
-        return load_scene(args.scene, detail=args.detail)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scene = load_scene(args.scene, detail=args.detail)
+    messages = list(dict.fromkeys(str(w.message) for w in caught))
+    if not getattr(args, "json", False):
+        for message in messages:
+            print(f"warning: {message}", file=sys.stderr)
+    return scene, messages
 
 
 def _camera(scene, args):
@@ -58,7 +65,7 @@ def render(args) -> int:
 
     config = _config(args.config)
     check_image(args.width, args.height)
-    scene = _load(args)
+    scene, loader_warnings = _load(args)
     camera = _camera(scene, args)
     session = RenderSession(scene, args.width, args.height, max_bounces=args.bounces,
                             seed=args.seed, threads=args.threads, mode=args.mode)
@@ -81,6 +88,7 @@ def render(args) -> int:
         "rays": result.rays,
         "image_sha256": image_sha256(result.image),
         "out": str(png),
+        "warnings": loader_warnings,
     }
     if args.npy:
         record["npy"] = str(save_npy(Path(args.npy), result.image))
@@ -99,10 +107,11 @@ def preview(args) -> int:
     from bvhtune.render.preview import render_preview
 
     check_image(args.width, args.height)
-    scene = _load(args)
+    scene, loader_warnings = _load(args)
     summary = render_preview(scene, args.out, width=args.width, height=args.height,
                              spp=args.spp, max_bounces=args.bounces, seed=args.seed,
                              exposure=args.exposure, npy=args.npy, threads=args.threads)
+    summary["warnings"] = loader_warnings
     print(json.dumps(summary) if args.json else f"{scene.name} -> {summary['png']}")
     return 0
 
@@ -118,7 +127,7 @@ def bench_render(args) -> int:
     records = []
     for path in paths:
         args.scene = path
-        scene = _load(args)
+        scene, _ = _load(args)
         record = run(scene, config, width=args.width, height=args.height,
                      max_bounces=args.bounces, seed=args.seed, repeats=args.repeats,
                      threads=args.threads)
