@@ -55,3 +55,10 @@ def test_the_hybrid_run_used_only_the_empty_start(one_scene_run):
     hybrid = pd.read_csv(results / "tradeoffs" / "hybrid_run.csv")
     assert set(hybrid["scene"]) == {"cornell_box"}
     assert set(hybrid["start"]) == {"empty"}
+
+
+def test_the_summary_says_the_scene_is_made_of_mesh_files(one_scene_run):
+    _, results = one_scene_run
+    summary = (results / "summary.md").read_text()
+    assert "reproduced on 1 scene of real mesh files (cornell_box)" in summary
+    assert "stand-in" not in summary.split("## ")[0]  # the opening paragraph

@@ -147,3 +147,15 @@ def test_render_json_carries_the_loader_warnings(tmp_path, capsys):
     assert main(["render", "--scene", str(path), "--width", "8", "--height", "6", "--spp", "1",
                  "--out", str(out)]) == 0
     assert "warning: " in capsys.readouterr().err
+
+
+def test_scene_info_says_where_the_geometry_comes_from(tmp_path):
+    from conftest import REPO
+
+    assert load_scene(REPO / "scenes" / "cornell_box.yaml").summary()["origin"] == "meshes"
+    import yaml
+    spec = yaml.safe_load((REPO / "scenes" / "sponza.yaml").read_text())
+    spec["generator"]["detail"] = 0.02
+    path = tmp_path / "sponza.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    assert load_scene(path).origin == "stand-in sponza"

@@ -352,6 +352,31 @@ def normalisation_rows(main: tuple[pd.DataFrame, dict],
         if len(out) else out
 
 
+def _scene_origins(scene_info: Sequence[str | os.PathLike]) -> str:
+    """'7 stand-in scenes', '1 mesh scene (cornell_box)', ... from the scene-info files."""
+    if not scene_info:
+        return "the scenes listed below"
+    from bvhtune.plots.previews import read_scene_info
+
+    stand_ins, meshes, unknown = [], [], []
+    for path in scene_info:
+        info = read_scene_info(path)
+        origin = str(info.get("origin", ""))  # absent in scene-info files of older runs
+        bucket = stand_ins if origin.startswith("stand-in") else meshes if origin == "meshes" \
+            else unknown
+        bucket.append(info["name"])
+    parts = []
+    if stand_ins:
+        parts.append(f"{len(stand_ins)} generated stand-in scene{'s' if len(stand_ins) != 1 else ''} "
+                     f"of §5 ({', '.join(stand_ins)})")
+    if meshes:
+        parts.append(f"{len(meshes)} scene{'s' if len(meshes) != 1 else ''} of real mesh files "
+                     f"({', '.join(meshes)})")
+    if unknown:
+        parts.append(f"{len(unknown)} scene{'s' if len(unknown) != 1 else ''} ({', '.join(unknown)})")
+    return " and ".join(parts)
+
+
 def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.PathLike,
                      scene_info: Sequence[str | os.PathLike] = (),
                      config: str | os.PathLike | None = None,
@@ -392,7 +417,7 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
     title = "# Reproduction summary" + (f": profile `{profile}`" if profile else "")
     out += [title, "",
             "*Hybrid Online Autotuning for Parallel Ray Tracing* (EGPGV 2019), reproduced on "
-            "stand-in scenes.  Generated " + now.strftime("%Y-%m-%d %H:%M UTC") + " on "
+            f"{_scene_origins(scene_info)}.  Generated " + now.strftime("%Y-%m-%d %H:%M UTC") + " on "
             f"{machine['cpu']} ({machine['logical_cores']} logical cores).  Speedups are "
             "ratios (1.05 = 5% faster); the paper's values are quoted from the section "
             "given.", ""]
@@ -415,7 +440,7 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
     out += ["", "The paper measured on " + f"{PAPER_MACHINE['cpu']}, "
             f"{PAPER_MACHINE['hardware_threads']} hardware threads, {PAPER_MACHINE['memory']} "
             f"RAM ({PAPER_MACHINE['section']}), with the original scenes; timings here depend "
-            "on this machine and the stand-ins, so compare shapes and ratios, not "
+            "on this machine and the scenes, so compare shapes and ratios, not "
             "milliseconds.", ""]
 
     out += ["## Per scene", "",
@@ -499,11 +524,13 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
         rows = []
         for path in scene_info:
             s = read_scene_info(path)
-            rows.append({"name": s["name"], "triangles": f"{s['triangles']:,}",
+            rows.append({"name": s["name"], "origin": s.get("origin", "unknown"),
+                         "triangles": f"{s['triangles']:,}",
                          "meshes": s["meshes"], "lights": s["lights"],
                          "extent": _fmt(float(s.get("extent", float("nan"))), digits=4)})
         out += ["Scenes as measured:", "",
-                _markdown_table(rows, [("name", "scene"), ("triangles", "triangles"),
+                _markdown_table(rows, [("name", "scene"), ("origin", "geometry"),
+                                       ("triangles", "triangles"),
                                        ("meshes", "meshes"), ("lights", "lights"),
                                        ("extent", "extent")]), ""]
 

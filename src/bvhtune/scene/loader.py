@@ -635,8 +635,10 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
                                     f"(used by generator {gen_name!r})")
         parts.append(("", result.vertices, result.triangles, "", None, "generator"))
         generated = result
+        origin = f"stand-in {gen_name}"
     else:
         generated = None
+        origin = "meshes"
         bare_mesh = path.suffix.lower() in MESH_SUFFIXES
         for i, entry in enumerate(check.sequence(spec["meshes"], "meshes", 1)):
             key = f"meshes[{i}]"
@@ -680,7 +682,8 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
 
     if "ground" in spec:
         parts.append(_ground_part(check, spec.get("ground") or {}, parts, yaml_materials))
-    return _assemble(path, name, parts, generated, yaml_materials, environment, cameras, sources)
+    return _assemble(path, name, parts, generated, yaml_materials, environment, cameras, sources,
+                     origin)
 
 
 def _ground_part(check: _Checker, spec, parts, yaml_materials):
@@ -702,7 +705,7 @@ def _ground_part(check: _Checker, spec, parts, yaml_materials):
 
 
 def _assemble(path, name, parts, generated, yaml_materials, environment, cameras,
-              sources: dict[str, str] | None = None) -> Scene:
+              sources: dict[str, str] | None = None, origin: str = "meshes") -> Scene:
     """Merge the parts into one Scene: material table, degenerate-triangle removal,
     vertex compaction, validation."""
     materials: list[Material] = []
@@ -816,7 +819,8 @@ def _assemble(path, name, parts, generated, yaml_materials, environment, cameras
         scene = Scene(name=name, vertices=vertices, triangles=triangles, triangle_mesh=tri_mesh,
                       triangle_material=tri_material, mesh_names=mesh_names,
                       materials=materials, environment=environment, camera_points=cameras,
-                      source=str(path))
+                      source=str(path),
+                      origin=origin)
     except ValueError as exc:
         raise SceneFileError(f"{path}: {exc}") from None
     # seed the cached property (functools.cached_property keeps its value in the

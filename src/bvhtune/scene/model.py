@@ -195,6 +195,9 @@ class Scene:
     environment: Environment = field(default_factory=Environment)
     camera_points: list[Camera] = field(default_factory=list)
     source: str = "<memory>"
+    #: where the geometry comes from: "stand-in <generator>" (§5's scenes, generated) or
+    #: "meshes" (real mesh files)
+    origin: str = "meshes"
     #: values derived from the (read-only) arrays, filled on first use by the stages that
     #: need them (e.g. the camera-independent Table 2 indicators)
     _derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -317,6 +320,7 @@ class Scene:
         return {
             "name": self.name,
             "source": str(self.source),
+            "origin": self.origin,
             "triangles": self.num_triangles,
             "vertices": int(self.vertices.shape[0]),
             "meshes": self.num_meshes,
