@@ -103,3 +103,26 @@ def test_the_walk_is_deterministic(tmp_path):
     a = load_scene(stand_in(tmp_path, "sponza", {"kind": "walk"})).camera_points
     b = load_scene(stand_in(tmp_path, "sponza", {"kind": "walk"})).camera_points
     assert [c.as_row() for c in a] == [c.as_row() for c in b]
+
+
+def test_preview_contact_sheet_of_chosen_cameras(tmp_path, capsys):
+    import json
+
+    from PIL import Image
+
+    from bvhtune.cli.main import main
+
+    out = tmp_path / "sheet.png"
+    scene = str(REPO / "scenes" / "cornell_box.yaml")
+    assert main(["preview", "--scene", scene, "--cameras", "0,5,9", "--n-cameras", "10",
+                 "--width", "16", "--height", "12", "--spp", "1", "--out", str(out), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert [c["label"] for c in record["cameras"]] == ["camera 0", "camera 5", "camera 9"]
+    with Image.open(out) as image:  # three frames in a row, 4 px gaps, 14 px captions
+        assert image.size == (3 * (16 + 4) + 4, 12 + 14 + 2 * 4)
+    assert main(["preview", "--scene", scene, "--cameras", "0,10", "--n-cameras", "10",
+                 "--out", str(tmp_path / "x.png")]) == 2
+    assert "--cameras [10] out of range" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        main(["preview", "--scene", scene, "--cameras", "0,,3", "--out", str(tmp_path / "y.png")])
+    assert exit_info.value.code == 2

@@ -78,3 +78,14 @@ def open_fraction(text: str) -> float:
     if not 0.0 < value < 1.0:
         raise argparse.ArgumentTypeError(f"must be a number in (0, 1), got {text!r}")
     return value
+
+
+def index_list(text: str) -> list[int]:
+    """Comma-separated non-negative integers, e.g. ``0,25,50,75`` (each once)."""
+    parts = [part.strip() for part in text.split(",")]
+    if not parts or any(not part for part in parts):
+        raise argparse.ArgumentTypeError(f"must be comma-separated indices such as 0,25,50, got {text!r}")
+    values = [non_negative_int(part) for part in parts]
+    if len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError(f"lists an index twice: {text!r}")
+    return values

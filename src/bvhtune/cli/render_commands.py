@@ -108,6 +108,23 @@ def preview(args) -> int:
 
     check_image(args.width, args.height)
     scene, loader_warnings = _load(args)
+    if args.cameras is not None:
+        from bvhtune.render.preview import render_contact_sheet
+        from bvhtune.scene.cameras import camera_path
+
+        path = camera_path(scene, args.n_cameras)
+        wrong = [k for k in args.cameras if k >= len(path)]
+        if wrong:
+            raise ValueError(f"--cameras {wrong} out of range: the scene's "
+                             f"{args.n_cameras}-camera path has cameras 0..{len(path) - 1}")
+        summary = render_contact_sheet(scene, args.out, [path[k] for k in args.cameras],
+                                       [f"camera {k}" for k in args.cameras], width=args.width,
+                                       height=args.height, spp=args.spp,
+                                       max_bounces=args.bounces, seed=args.seed,
+                                       exposure=args.exposure, threads=args.threads)
+        summary["warnings"] = loader_warnings
+        print(json.dumps(summary) if args.json else f"{scene.name} -> {summary['png']}")
+        return 0
     summary = render_preview(scene, args.out, width=args.width, height=args.height,
                              spp=args.spp, max_bounces=args.bounces, seed=args.seed,
                              exposure=args.exposure, npy=args.npy, threads=args.threads)
@@ -174,8 +191,13 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=render)
 
-    p = subparsers.add_parser("preview", help="preview picture of a scene from its first camera")
+    p = subparsers.add_parser("preview", help="preview picture of a scene from its first camera, "
+                                              "or a contact sheet of chosen cameras")
     _add_common(p, width=256, height=192, spp=32)
+    p.add_argument("--cameras", type=arguments.index_list, default=None,
+                   help="a contact sheet of these cameras of the path instead, e.g. 0,25,50,75")
+    p.add_argument("--n-cameras", type=arguments.positive_int, default=100,
+                   help="cameras on the scene's path that --cameras counts in (§5.2.1)")
     p.add_argument("--out", required=True, help="PNG to write")
     p.add_argument("--npy", help="also write the float32 linear image here")
     p.add_argument("--exposure", type=arguments.positive_number, default=1.0)

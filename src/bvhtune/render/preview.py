@@ -15,7 +15,7 @@ from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 from .film import image_sha256, save_npy, save_png
 from .session import RenderSession
 
-__all__ = ["first_camera", "render_preview"]
+__all__ = ["first_camera", "render_preview", "render_contact_sheet"]
 
 
 def first_camera(scene):
@@ -54,3 +54,44 @@ def render_preview(scene, out, *, camera=None, width: int = 256, height: int = 1
     if npy is not None:
         summary["npy"] = str(save_npy(Path(npy), result.image))
     return summary
+
+
+def render_contact_sheet(scene, out, cameras, labels, *, width: int = 256, height: int = 192,
+                         spp: int = 32, max_bounces: int = 3, seed: int = 0, exposure: float = 1.0,
+                         config: BuildConfig = RECOMMENDED, columns: int = 4,
+                         threads=None) -> dict:
+    """Render several cameras of a path side by side in one PNG (a contact sheet), each
+    labelled, so that a user can check an automatic or hand-placed camera path at a glance.
+
+    ``cameras`` are :class:`~bvhtune.scene.cameras.Camera` objects and ``labels`` their
+    captions (e.g. "camera 25"). Returns a summary dict with one entry per camera.
+    """
+    from PIL import Image, ImageDraw
+
+    from bvhtune.atomic import write_atomic
+
+    from .film import tonemap
+
+    if len(cameras) != len(labels) or not cameras:
+        raise ValueError("a contact sheet needs at least one camera and one label per camera")
+    session = RenderSession(scene, width, height, max_bounces=max_bounces, seed=seed,
+                            threads=threads)
+    columns = max(1, min(columns, len(cameras)))
+    rows = -(-len(cameras) // columns)
+    gap, caption = 4, 14
+    sheet = Image.new("RGB", (columns * (width + gap) + gap, rows * (height + caption + gap) + gap),
+                      (32, 32, 32))
+    draw = ImageDraw.Draw(sheet)
+    frames = []
+    for i, (camera, label) in enumerate(zip(cameras, labels)):
+        result = session.render_progressive(config, camera, spp)
+        x = gap + (i % columns) * (width + gap)
+        y = gap + (i // columns) * (height + caption + gap)
+        sheet.paste(Image.fromarray(tonemap(result.image, exposure), "RGB"), (x, y + caption))
+        draw.text((x + 2, y + 1), label, fill=(230, 230, 230))
+        frames.append({"label": label, "position": camera.position.tolist(),
+                       "target": camera.target.tolist(), "vertical_fov": camera.vertical_fov,
+                       "image_sha256": image_sha256(result.image)})
+    png = write_atomic(Path(out), lambda fh: sheet.save(fh, "PNG"), mode="wb")
+    return {"scene": scene.name, "png": str(png), "width": width, "height": height,
+            "spp": spp, "cameras": frames}
