@@ -28,11 +28,12 @@ The paper measured on ...
 def test_fig4_rows_fold_into_one_range_per_objective_and_other_rows_stay():
     block = results_block(SUMMARY)
     lines = block.splitlines()
-    assert lines[0] == "*Reproduction summary: profile `default`, generated 2026-01-01 10:00 UTC on Some CPU (2 logical cores)*"
+    assert lines[0] == ("*Reproduction summary: profile `default`, generated 2026-01-01 10:00 UTC on "
+                        "Some CPU (2 logical cores); speedups and fractions are geometric means*")
     fig4 = next(line for line in lines if line.startswith("| Fig. 4"))
     assert "range over 3 scenes" in fig4 and "sponza 1.11, others 1.02–1.04" in fig4
     assert "1.27–1.83 (render time) / 3.33–7.79 (total time)" in fig4  # n/a is left out of the range
-    assert "| Geo-mean speedup over the search, RBF, render time | §5.2.2, Fig. 6 | 1.04 | 1.03 |" in lines
+    assert "| Speedup over search, RBF, render time | §5.2.2, Fig. 6 | 1.04 | 1.03 |" in lines
     assert sum(line.startswith("| Fig. 4") for line in lines) == 1
 
 

@@ -52,6 +52,17 @@ def _fig4_range(values: list[str]) -> str:
     return " / ".join(f"{min(v):.3g}–{max(v):.3g} ({objective})" for objective, v in per_objective.items())
 
 
+#: shorter wording of the summary's row labels, so that the README stays short
+_SHORTER = (("Geo-mean ", ""), ("geo-mean ", ""), ("nearest neighbour", "NN"),
+            (" over the scenes", ""), (" (plotted points)", ""), ("over the search", "over search"))
+
+
+def _short(label: str) -> str:
+    for long, short in _SHORTER:
+        label = label.replace(long, short)
+    return label[:1].upper() + label[1:]
+
+
 def results_block(summary_text: str, source: str = "summary.md") -> str:
     """The markdown that goes between the README's results markers."""
     rows = _table_rows(summary_text, COMPARISON_HEADING, source)
@@ -66,9 +77,10 @@ def results_block(summary_text: str, source: str = "summary.md") -> str:
         out.append(f"| Fig. 4 median speedup of the converged configuration, range over {len(fig4)} "
                    f"scenes | {fig4[0][1]} | {paper + ', ' if paper else ''}others 1.02–1.04 "
                    f"| {_fig4_range([row[3] for row in fig4])} |")
-    out += [f"| {' | '.join(row)} |" for row in others]
+    out += [f"| {_short(row[0])} | {' | '.join(row[1:])} |" for row in others]
     note = f"*{first_line.lstrip('# ').strip()}"
-    note += f", generated {generated.group(1)}*" if generated else "*"
+    note += f", generated {generated.group(1)}" if generated else ""
+    note += "; speedups and fractions are geometric means*"
     return "\n".join([note, ""] + out)
 
 
