@@ -20,3 +20,21 @@ def mesh_dir() -> Path:
 @pytest.fixture(scope="session")
 def repo_root() -> Path:
     return REPO
+
+
+def write_box_scene(folder: Path, mesh_dir: Path, n_cameras: int) -> tuple[Path, Path]:
+    """A scene file on the Cornell box with two control points, and ``n_cameras`` cameras
+    along its path: the inputs of the tune-stage tests."""
+    from bvhtune.scene import camera_path, load_scene, write_cameras
+
+    scene_file = folder / "box.yaml"
+    scene_file.write_text(
+        "name: box\n"
+        f"meshes:\n  - file: {mesh_dir / 'CornellBox-Original.obj'}\n"
+        "cameras:\n"
+        "  - {position: [0, 1, 3.4], target: [0, 1, 0], vertical_fov: 40}\n"
+        "  - {position: [0.6, 1.3, 2.6], target: [0, 0.9, 0], vertical_fov: 45}\n"
+    )
+    cameras_file = folder / "cams.csv"
+    write_cameras(camera_path(load_scene(scene_file), n=n_cameras), cameras_file)
+    return scene_file, cameras_file

@@ -16,8 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-
-from bvhtune.scene import camera_path, load_scene, write_cameras
+from conftest import write_box_scene
 
 N_CAMERAS, ITERATIONS = 3, 40
 #: fields of a trace row that legitimately differ between runs (timings, and whether the
@@ -27,18 +26,7 @@ VARYING = {"build_s", "render_s", "build_repeats", "render_repeats", "measured"}
 
 @pytest.fixture(scope="module")
 def inputs(mesh_dir, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("kill")
-    scene_file = folder / "box.yaml"
-    scene_file.write_text(
-        "name: box\n"
-        f"meshes:\n  - file: {mesh_dir / 'CornellBox-Original.obj'}\n"
-        "cameras:\n"
-        "  - {position: [0, 1, 3.4], target: [0, 1, 0], vertical_fov: 40}\n"
-        "  - {position: [0.6, 1.3, 2.6], target: [0, 0.9, 0], vertical_fov: 45}\n"
-    )
-    cameras_file = folder / "cams.csv"
-    write_cameras(camera_path(load_scene(scene_file), n=N_CAMERAS), cameras_file)
-    return scene_file, cameras_file
+    return write_box_scene(tmp_path_factory.mktemp("kill"), mesh_dir, N_CAMERAS)
 
 
 def _tune_command(inputs, out: Path, writer: str) -> list[str]:

@@ -8,10 +8,11 @@ import json
 
 import pandas as pd
 import pytest
+from conftest import write_box_scene
 
 from bvhtune.bvh.config import PARAMETER_NAMES, RECOMMENDED
 from bvhtune.cli.main import main
-from bvhtune.scene import (INDICATOR_NAMES, Camera, camera_path, load_scene, read_cameras,
+from bvhtune.scene import (INDICATOR_NAMES, Camera, read_cameras,
                            write_cameras)
 from bvhtune.tune.baseline import trace_path
 from bvhtune.tune.store import read_trace
@@ -26,18 +27,7 @@ CONTRACT_COLUMNS = (["scene", "camera", "objective", "iteration", *PARAMETER_NAM
 
 @pytest.fixture(scope="module")
 def inputs(mesh_dir, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("inputs")
-    scene_file = folder / "box.yaml"
-    scene_file.write_text(
-        "name: box\n"
-        f"meshes:\n  - file: {mesh_dir / 'CornellBox-Original.obj'}\n"
-        "cameras:\n"
-        "  - {position: [0, 1, 3.4], target: [0, 1, 0], vertical_fov: 40}\n"
-        "  - {position: [0.6, 1.3, 2.6], target: [0, 0.9, 0], vertical_fov: 45}\n"
-    )
-    cameras_file = folder / "cams.csv"
-    write_cameras(camera_path(load_scene(scene_file), n=2), cameras_file)
-    return scene_file, cameras_file
+    return write_box_scene(tmp_path_factory.mktemp("inputs"), mesh_dir, 2)
 
 
 def tune(inputs, out, capsys, *extra):

@@ -113,21 +113,14 @@ class _Evaluator:
         cached = self.store.get(self.scene, self.camera, config, self.settings)
         if cached is not None:
             return cached, False, 0.0, 0.0
-        start, start_cpu = time.perf_counter(), time.thread_time()
-        try:
-            measurement = self.measure(config)
-            error = None
-        except EmbreeBuildError as exc:
-            measurement, error = None, str(exc) or type(exc).__name__
-        wall, cpu = time.perf_counter() - start, time.thread_time() - start_cpu
-        self.measure_wall_s += wall
-        self.fresh += 1
+        measurement, error, wall, cpu = self._timed(config)
         result = self.store.put(self.scene, self.camera, config, self.settings,
                                 measurement=measurement, error=error)
         return result, True, wall, cpu
 
-    def remeasure(self, config: BuildConfig):
-        """Like calling, but a new measurement that bypasses the cache (a repeat's frame)."""
+    def _timed(self, config: BuildConfig):
+        """One fresh measurement: (measurement or None, Embree's error or None, wall and
+        main-thread CPU seconds), counted in this camera's fresh measurements."""
         start, start_cpu = time.perf_counter(), time.thread_time()
         try:
             measurement = self.measure(config)
@@ -137,6 +130,11 @@ class _Evaluator:
         wall, cpu = time.perf_counter() - start, time.thread_time() - start_cpu
         self.measure_wall_s += wall
         self.fresh += 1
+        return measurement, error, wall, cpu
+
+    def remeasure(self, config: BuildConfig):
+        """Like calling, but a new measurement that bypasses the cache (a repeat's frame)."""
+        measurement, error, wall, cpu = self._timed(config)
         self.remeasured += 1
         # an in-memory store only to shape the result like a cached one
         result = MeasurementStore().put(self.scene, self.camera, config, self.settings,
