@@ -178,3 +178,18 @@ def test_render_command_errors(tmp_path, capsys, repo_root):
     assert "quality" in capsys.readouterr().err
     assert main(["render", "--scene", str(tmp_path / "missing.yaml"), "--out",
                  str(tmp_path / "x.png")]) == 2
+
+
+def test_no_kernel_is_compiled_inside_a_measurement_after_the_warm_up(scene):
+    """The traversal is specialised per branching factor: the constructor's warm-up must
+    compile (or load) every width, so that no measurement's wall time, which the run-time
+    estimate uses, includes a compilation."""
+    from bvhtune.render.session import _render_tiles
+
+    session = RenderSession(scene, 16, 12, max_bounces=2, seed=1)
+    compiled = len(_render_tiles.signatures)
+    for config in (BuildConfig(branchingFactor=4, maxLeafSize=4), BuildConfig(branchingFactor=8),
+                   BuildConfig(quality=1, branchingFactor=2), BuildConfig(compact=True, robust=True,
+                                                                          branchingFactor=8)):
+        session.measure(config, scene.camera_points[0])
+        assert len(_render_tiles.signatures) == compiled, config

@@ -173,21 +173,25 @@ class RenderSession:
         # the builder's code paths (Morton, binned SAH, spatial splits; the leaf layouts)
         # on a slice of the scene's own arrays, so the argument types are the real ones
         few = self.scene.triangles[:_WARMUP_TRIANGLES]
-        for config in _WARMUP_CONFIGS:
-            build_bvh(self.scene.vertices, few, config, threads=self.threads)
-        bvh = build_bvh(self.scene.vertices, self.scene.triangles, RECOMMENDED,
-                        threads=self.threads)
+        trees = [build_bvh(self.scene.vertices, few, config, threads=self.threads)
+                 for config in _WARMUP_CONFIGS]
+        trees.append(build_bvh(self.scene.vertices, self.scene.triangles, RECOMMENDED,
+                               threads=self.threads))
         size = _WARMUP_SIZE
         cam = np.array([0, 0, 0, 0, 0, -1, 1, 0, 0, 0, 1, 0], np.float64)
         image = np.zeros((size, size, 3), np.float64)
         counters = np.zeros((tile_count(size, size), N_COUNTERS), np.int64)
         n = size * size * rays_per_path(self.max_bounces)
         record = (np.empty((n, 8), np.float64), np.empty(n, np.int8))
-        for rec in (None, record):
-            render_frame(bvh, self.materials, self.lights, self.triangle_material, cam, size,
-                         size, seed=self.seed, frame=0, max_bounces=self.max_bounces,
-                         mode=self._mode_code, scene_scale=self.scene_scale, image=image,
-                         tile_counters=counters, record=rec)
+        # the traversal is specialised per branching factor (the node records carry the
+        # width), so every width is rendered once here, not compiled inside a timed frame
+        for bvh in trees:
+            for rec in (None, record) if bvh is trees[-1] else (None,):
+                render_frame(bvh, self.materials, self.lights, self.triangle_material, cam,
+                             size, size, seed=self.seed, frame=0,
+                             max_bounces=self.max_bounces, mode=self._mode_code,
+                             scene_scale=self.scene_scale, image=image,
+                             tile_counters=counters, record=rec)
 
     def _camera(self, camera) -> np.ndarray:
         return camera_frame(camera, self.width, self.height)
