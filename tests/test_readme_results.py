@@ -14,7 +14,8 @@ SUMMARY = """# Reproduction summary: profile `default`
 
 | Result | Paper § | Paper | Ours |
 |---|---|---|---|
-| Fig. 4 median speedup of the converged configuration over the recommended one, sponza | §5.1, Fig. 4 | 1.11 | 1.53 (render time) / 3.33 (total time) |
+| Iterations per search N | §5.2.1 | 80 | 40 |
+| Fig. 4 median speedup of the converged configuration over the recommended one, sponza | §5.1, Fig. 4 | 1.11 | 1.53 (render time) / 3.33 (total time) ‡ |
 | Fig. 4 median speedup of the converged configuration over the recommended one, car | §5.1, Fig. 4 | 1.02–1.04 | 1.83 (render time) / 7.79 (total time) |
 | Fig. 4 median speedup of the converged configuration over the recommended one, buddha | §5.1, Fig. 4 | 1.02–1.04 | 1.27 (render time) / n/a (total time) |
 | Geo-mean speedup over the search, RBF, render time | §5.2.2, Fig. 6 | 1.04 | 1.03 |
@@ -35,6 +36,11 @@ def test_fig4_rows_fold_into_one_range_per_objective_and_other_rows_stay():
     assert "1.27–1.83 (render time) / 3.33–7.79 (total time)" in fig4  # n/a is left out of the range
     assert "| Speedup over search, RBF, render time | §5.2.2, Fig. 6 | 1.04 | 1.03 |" in lines
     assert sum(line.startswith("| Fig. 4") for line in lines) == 1
+    # the run's size first, the marks kept and explained
+    table = [line for line in lines if line.startswith("| ")]
+    assert table[1] == "| Iterations per search N | §5.2.1 | 80 | 40 |"
+    assert table[2].startswith("| Fig. 4") and table[2].endswith("(total time) ‡ |")
+    assert lines[-1].startswith("† depends on the number of iterations N directly")
 
 
 def test_update_replaces_only_the_marked_block(tmp_path):

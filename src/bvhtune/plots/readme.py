@@ -53,7 +53,8 @@ def _fig4_range(values: list[str]) -> str:
 
 
 #: shorter wording of the summary's row labels, so that the README stays short
-_SHORTER = (("Geo-mean ", ""), ("geo-mean ", ""), ("nearest neighbour", "NN"),
+_SHORTER = ((", 1 − (G(1+o_p) − 1)/(G(1+o_s) − 1)", ""),
+            ("Geo-mean ", ""), ("geo-mean ", ""), ("nearest neighbour", "NN"),
             (" over the scenes", ""), (" (plotted points)", ""), ("over the search", "over search"))
 
 
@@ -69,15 +70,23 @@ def results_block(summary_text: str, source: str = "summary.md") -> str:
     first_line = next((line for line in summary_text.splitlines() if line.startswith("# ")), "")
     generated = re.search(r"Generated (.+?)\.\s", summary_text)
     fig4 = [row for row in rows if row[0].startswith(_FIG4_PREFIX)]
-    others = [row for row in rows if not row[0].startswith(_FIG4_PREFIX)]
+    # the run's size (N, cameras, splits) first, then Fig. 4, then the rest, in order
+    first = [i for i, row in enumerate(rows) if row[0].startswith(_FIG4_PREFIX)]
+    size = [row for i, row in enumerate(rows) if first and i < first[0]]
+    others = [row for i, row in enumerate(rows) if row not in size and row not in fig4]
     out = ["| result | paper § | paper | ours |", "|---|---|---|---|"]
+    out += [f"| {_short(row[0])} | {' | '.join(row[1:])} |" for row in size]
     if fig4:
         scenes = [row[0][len(_FIG4_PREFIX):] for row in fig4]
         paper = "; ".join(f"{s} {row[2]}" for s, row in zip(scenes, fig4) if s == "sponza")
+        marks = "".join(m for m in ("†", "‡") if any(m in row[3] for row in fig4))
         out.append(f"| Fig. 4 median speedup of the converged configuration, range over {len(fig4)} "
                    f"scenes | {fig4[0][1]} | {paper + ', ' if paper else ''}others 1.02–1.04 "
-                   f"| {_fig4_range([row[3] for row in fig4])} |")
+                   f"| {_fig4_range([row[3] for row in fig4])}{' ' + marks if marks else ''} |")
     out += [f"| {_short(row[0])} | {' | '.join(row[1:])} |" for row in others]
+    if any("†" in line or "‡" in line for line in out):
+        out += ["", "† depends on the number of iterations N directly, ‡ through the best "
+                    "configuration found in N iterations (summary.md)."]
     note = f"*{first_line.lstrip('# ').strip()}"
     note += f", generated {generated.group(1)}" if generated else ""
     note += "; speedups and fractions are geometric means*"
