@@ -58,24 +58,17 @@ def test_the_emitter_keeps_its_emission(tmp_path):
     assert len(scene.light_triangles) == 2
 
 
-def test_an_empty_obj_beside_another_mesh_is_an_error_naming_all_three(tmp_path):
+@pytest.mark.parametrize("mesh, problem", [("empty.obj", "no triangles"),
+                                           ("nan_vertex.obj", "NaN or infinite")])
+def test_a_bad_mesh_beside_another_is_an_error_naming_all_three(tmp_path, mesh, problem):
+    # an empty OBJ used to vanish without a word; a NaN named only the mesh file
     path = scene_file(tmp_path, "meshes:\n  - file: DATA/exporter_glass_modes.obj\n"
-                                "  - file: DATA/empty.obj\n")
+                                f"  - file: DATA/{mesh}\n")
     with pytest.raises(SceneFileError) as error:
         load_scene(path)
     message = str(error.value)
-    assert str(path) in message and "meshes[1]" in message and "empty.obj" in message
-    assert "no triangles" in message
-
-
-def test_nan_vertices_name_the_scene_file_the_key_and_the_mesh(tmp_path):
-    path = scene_file(tmp_path, "meshes:\n  - file: DATA/exporter_glass_modes.obj\n"
-                                "  - file: DATA/nan_vertex.obj\n")
-    with pytest.raises(SceneFileError) as error:
-        load_scene(path)
-    message = str(error.value)
-    assert str(path) in message and "meshes[1]" in message and "nan_vertex.obj" in message
-    assert "NaN or infinite" in message
+    assert str(path) in message and "meshes[1]" in message and mesh in message
+    assert problem in message
 
 
 def test_the_degenerate_triangle_warning_names_the_mesh_file(tmp_path):

@@ -73,13 +73,9 @@ def _cpu_model() -> str:
 
 
 def _memory_bytes() -> int | None:
-    try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemTotal:"):
-                return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    return None
+    from bvhtune.machine import meminfo_bytes
+
+    return meminfo_bytes("MemTotal")
 
 
 def machine_info() -> dict[str, Any]:
