@@ -92,6 +92,8 @@ def test_bad_settings_name_their_key(tmp_path):
         load_scene(stand_in(tmp_path, "sponza", {"n": 1}))
     with pytest.raises(SceneFileError, match=r"cameras\.margin"):
         load_scene(stand_in(tmp_path, "sponza", {"margin": -1}))
+    with pytest.raises(SceneFileError, match=r"cameras: must be a list of control points, 'auto'"):
+        load_scene(stand_in(tmp_path, "sponza", "orbit"))
     with pytest.raises(SceneFileError, match=r"cameras\.speed"):
         load_scene(stand_in(tmp_path, "sponza", {"speed": 2}))
     # a margin no interior point has: a clear error, not a path through the walls

@@ -519,6 +519,9 @@ def _parse_materials(check: _Checker, spec) -> dict[str, Material]:
 def _parse_cameras(check: _Checker, spec) -> list[Camera] | _AutoCameras | None:
     if spec is None:
         return None
+    if isinstance(spec, str) and spec != "auto":
+        check.fail("cameras", f"must be a list of control points, 'auto', or auto settings "
+                              f"such as {{kind: walk, n: 6}}, got {spec!r}")
     if spec == "auto" or isinstance(spec, dict):
         from bvhtune.scene.autopath import PATH_KINDS
 
