@@ -122,12 +122,10 @@ def preview(args) -> int:
                                        height=args.height, spp=args.spp,
                                        max_bounces=args.bounces, seed=args.seed,
                                        exposure=args.exposure, threads=args.threads)
-        summary["warnings"] = loader_warnings
-        print(json.dumps(summary) if args.json else f"{scene.name} -> {summary['png']}")
-        return 0
-    summary = render_preview(scene, args.out, width=args.width, height=args.height,
-                             spp=args.spp, max_bounces=args.bounces, seed=args.seed,
-                             exposure=args.exposure, npy=args.npy, threads=args.threads)
+    else:
+        summary = render_preview(scene, args.out, width=args.width, height=args.height,
+                                 spp=args.spp, max_bounces=args.bounces, seed=args.seed,
+                                 exposure=args.exposure, npy=args.npy, threads=args.threads)
     summary["warnings"] = loader_warnings
     print(json.dumps(summary) if args.json else f"{scene.name} -> {summary['png']}")
     return 0

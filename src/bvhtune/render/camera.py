@@ -25,9 +25,6 @@ __all__ = ["UP", "camera_frame", "primary_ray", "generate_rays"]
 #: the up vector of every camera (Table 2)
 UP = np.array([0.0, 1.0, 0.0])
 
-#: a view direction closer to the up vector than this has no orientation (defined once,
-#: with the scene's cameras, which refuse such a view when they are made)
-_MIN_SIN_TO_UP = MIN_SIN_TO_UP
 
 
 def camera_frame(camera, width: int, height: int) -> np.ndarray:
@@ -62,7 +59,7 @@ def camera_frame(camera, width: int, height: int) -> np.ndarray:
     forward = view / length
     right = np.cross(forward, UP)
     sin_up = float(np.linalg.norm(right))
-    if sin_up < _MIN_SIN_TO_UP:
+    if sin_up < MIN_SIN_TO_UP:  # the scene's cameras refuse such a view when made
         raise ValueError(f"camera looks along the up vector (0, 1, 0) (position "
                          f"{position.tolist()}, target {target.tolist()}): its orientation is "
                          f"undefined")

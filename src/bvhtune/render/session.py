@@ -184,14 +184,13 @@ class RenderSession:
         n = size * size * rays_per_path(self.max_bounces)
         record = (np.empty((n, 8), np.float64), np.empty(n, np.int8))
         # the traversal is specialised per branching factor (the node records carry the
-        # width), so every width is rendered once here, not compiled inside a timed frame
-        for bvh in trees:
-            for rec in (None, record) if bvh is trees[-1] else (None,):
-                render_frame(bvh, self.materials, self.lights, self.triangle_material, cam,
-                             size, size, seed=self.seed, frame=0,
-                             max_bounces=self.max_bounces, mode=self._mode_code,
-                             scene_scale=self.scene_scale, image=image,
-                             tile_counters=counters, record=rec)
+        # width), so every width is rendered once here, not compiled inside a timed frame;
+        # the ray-recording variant (the benchmark's) once, with the scene's own tree
+        for bvh, rec in [(tree, None) for tree in trees] + [(trees[-1], record)]:
+            render_frame(bvh, self.materials, self.lights, self.triangle_material, cam, size,
+                         size, seed=self.seed, frame=0, max_bounces=self.max_bounces,
+                         mode=self._mode_code, scene_scale=self.scene_scale, image=image,
+                         tile_counters=counters, record=rec)
 
     def _camera(self, camera) -> np.ndarray:
         return camera_frame(camera, self.width, self.height)

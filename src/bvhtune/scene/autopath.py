@@ -38,7 +38,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from bvhtune.scene.cameras import MIN_SIN_TO_UP, UP, Camera, camera_path
+from bvhtune.scene.cameras import Camera, camera_path, looks_along_up
 
 __all__ = ["AutoPathError", "PATH_KINDS", "auto_camera_points", "distance_to_triangles"]
 
@@ -178,12 +178,6 @@ def _orbit(lo: np.ndarray, hi: np.ndarray, n: int, fov: float) -> list[Camera]:
     return points
 
 
-def _looks_along_up(position: np.ndarray, target: np.ndarray) -> bool:
-    view = target - position
-    norm = float(np.linalg.norm(view))
-    return norm == 0.0 or float(np.linalg.norm(np.cross(view / norm, UP))) < MIN_SIN_TO_UP
-
-
 def _walk(vertices, triangles, lo, hi, n, margin, fov, enclosed_fraction) -> list[Camera]:
     extent = hi - lo
     scene = _embree_scene(vertices, triangles)
@@ -296,7 +290,7 @@ def _with_targets(points: list[np.ndarray], fov: float) -> list[Camera]:
     for i, p in enumerate(points):
         step = points[i + 1] - p if i + 1 < len(points) else p - points[i - 1]
         target = p + step
-        if _looks_along_up(p, target):
+        if looks_along_up(p, target):
             target = p + np.array([1.0, 0.0, 0.0]) * max(float(np.linalg.norm(step)), 1e-6)
         cameras.append(Camera(p, target, fov))
     return cameras

@@ -25,8 +25,8 @@ from scipy.interpolate import CubicHermiteSpline
 
 from bvhtune.atomic import write_csv_atomic
 
-__all__ = ["Camera", "UP", "MIN_SIN_TO_UP", "CAMERA_COLUMNS", "camera_path", "read_cameras", "write_cameras",
-           "write_csv_atomically", "default_camera_points"]
+__all__ = ["Camera", "UP", "MIN_SIN_TO_UP", "CAMERA_COLUMNS", "camera_path", "looks_along_up",
+           "read_cameras", "write_cameras", "write_csv_atomically", "default_camera_points"]
 
 #: the fixed up vector of every camera (Table 2)
 UP = (0.0, 1.0, 0.0)
@@ -34,6 +34,16 @@ UP = (0.0, 1.0, 0.0)
 #: a view direction closer to the up vector than this (|sin| of the angle between them)
 #: has no well-defined orientation
 MIN_SIN_TO_UP = 1e-6
+
+
+
+def looks_along_up(position, target) -> bool:
+    """Whether a camera at ``position`` looking at ``target`` looks along the up vector (or
+    at its own position), so that it has no orientation."""
+    view = np.asarray(target, dtype=np.float64) - np.asarray(position, dtype=np.float64)
+    norm = float(np.linalg.norm(view))
+    return norm == 0.0 or float(np.linalg.norm(np.cross(view / norm, UP))) < MIN_SIN_TO_UP
+
 
 #: columns of a camera table, in order
 CAMERA_COLUMNS = ("camera", "position_x", "position_y", "position_z",
@@ -68,8 +78,7 @@ class Camera:
                              f"{self.position.tolist()}")
         # Catch a view along the up vector here, where the camera is defined, not at render
         # time: its orientation (Table 2: "relatively to an up vector (0,1,0)") is undefined
-        view = self.target - self.position
-        if np.linalg.norm(np.cross(view / np.linalg.norm(view), UP)) < MIN_SIN_TO_UP:
+        if looks_along_up(self.position, self.target):
             raise ValueError(f"camera looks along the up vector (0, 1, 0) (position "
                              f"{self.position.tolist()}, target {self.target.tolist()}): its "
                              f"orientation is undefined; move the target sideways")

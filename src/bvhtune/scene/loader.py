@@ -529,11 +529,12 @@ def _parse_cameras(check: _Checker, spec) -> list[Camera] | _AutoCameras | None:
         kind = spec.get("kind")
         if kind is not None and kind not in PATH_KINDS:
             check.fail("cameras.kind", f"must be one of {', '.join(PATH_KINDS)}, got {kind!r}")
-        n = check.integer(spec.get("n", 6), "cameras.n", minimum=2)
+        n = check.integer(spec.get("n", _AutoCameras.n), "cameras.n", minimum=2)
         margin = spec.get("margin")
         if margin is not None:
             margin = check.number(margin, "cameras.margin", positive=True)
-        fov = check.number(spec.get("vertical_fov", 60.0), "cameras.vertical_fov", positive=True)
+        fov = check.number(spec.get("vertical_fov", _AutoCameras.vertical_fov),
+                           "cameras.vertical_fov", positive=True)
         if not fov < 180.0:
             check.fail("cameras.vertical_fov", f"must be below 180 degrees, got {fov!r}")
         return _AutoCameras(kind, n, margin, fov)
@@ -655,10 +656,7 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
             prefix = check.string(entry.get("name", file.stem), f"{key}.name")
             override = entry.get("material")
             if override is not None:
-                check.string(override, f"{key}.material")
-                if override not in yaml_materials and override != DEFAULT_MATERIAL.name:
-                    check.fail(f"{key}.material", f"material {override!r} is not defined "
-                                                  f"under materials")
+                _defined_material(check, override, f"{key}.material", yaml_materials)
             transform = _transform_matrix(check, entry.get("transform"), f"{key}.transform")
             sources[key] = str(file) if bare_mesh else f"{path}: {key} (mesh file {file})"
             for mesh_name, v, t, mat in _load_mesh_file(file, prefix, transform, sources[key]):
@@ -689,6 +687,14 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
                      origin)
 
 
+def _defined_material(check: _Checker, value, key: str, yaml_materials) -> str:
+    """A material name that a mesh or the ground uses: ``default`` or one under materials."""
+    name = check.string(value, key)
+    if name != DEFAULT_MATERIAL.name and name not in yaml_materials:
+        check.fail(key, f"material {name!r} is not defined under materials")
+    return name
+
+
 def _ground_part(check: _Checker, spec, parts, yaml_materials):
     """The ``ground`` quad: many single objects need a floor to stand on (and to shadow)."""
     spec = check.mapping(spec, "ground", _GROUND_KEYS)
@@ -697,9 +703,8 @@ def _ground_part(check: _Checker, spec, parts, yaml_materials):
     diagonal = float(np.linalg.norm(hi - lo)) or 1.0
     height = check.number(spec.get("height", float(lo[1])), "ground.height")
     size = check.number(spec.get("size", 4.0 * diagonal), "ground.size", positive=True)
-    material = check.string(spec.get("material", DEFAULT_MATERIAL.name), "ground.material")
-    if material != DEFAULT_MATERIAL.name and material not in yaml_materials:
-        check.fail("ground.material", f"material {material!r} is not defined under materials")
+    material = _defined_material(check, spec.get("material", DEFAULT_MATERIAL.name),
+                                 "ground.material", yaml_materials)
     cx, cz, half = 0.5 * (lo[0] + hi[0]), 0.5 * (lo[2] + hi[2]), 0.5 * size
     # corners in this order make (p1 - p0) x (p2 - p0) point up (+y)
     quad = np.array([[cx - half, height, cz - half], [cx - half, height, cz + half],
