@@ -38,6 +38,11 @@ def cache_lines(results: Path) -> list[dict]:
     return lines
 
 
+def measurement_key(record: dict) -> tuple:
+    """The measurement cache's key of one line: scene, camera, configuration, settings."""
+    return record["scene"], record["camera"], record["config_key"], record["settings_key"]
+
+
 def submitted_job_ids(*logs: Path) -> list[str]:
     ids = []
     for log in logs:
@@ -117,12 +122,12 @@ def main(argv=None) -> int:
     report["local_rule_jobs_on_the_submitting_host"] = local_jobs
     if not job_ids or missing:
         failures.append(f"jobs not in sacct: {missing or 'no job ids found in the logs'}")
-    resumed = [j for j in job_ids if states.get(j) == "COMPLETED"]
-    report["slurm_jobs_completed"] = len(resumed)
+    completed = [j for j in job_ids if states.get(j) == "COMPLETED"]
+    report["slurm_jobs_completed"] = len(completed)
 
     # nothing measured twice
     slurm_lines = cache_lines(args.slurm)
-    keys = collections.Counter((r["scene"], r["camera"], r["config_key"], r["settings_key"]) for r in slurm_lines)
+    keys = collections.Counter(measurement_key(r) for r in slurm_lines)
     twice = [k for k, n in keys.items() if n > 1]
     report["slurm_cache_measurements"] = len(slurm_lines)
     report["measured_twice"] = len(twice)
@@ -148,12 +153,12 @@ def main(argv=None) -> int:
     report["tables_different"] = different
     if different:
         failures.append(f"tables differ: {different}")
-    local_counters = {(r["scene"], r["camera"], r["config_key"], r["settings_key"]):
+    local_counters = {measurement_key(r):
                       tuple(r["measurement"][c] for c in COUNTERS)
                       for r in cache_lines(args.local) if r["feasible"]}
     shared = unequal = 0
     for r in slurm_lines:
-        key = (r["scene"], r["camera"], r["config_key"], r["settings_key"])
+        key = measurement_key(r)
         if r["feasible"] and key in local_counters:
             shared += 1
             unequal += tuple(r["measurement"][c] for c in COUNTERS) != local_counters[key]
