@@ -179,8 +179,9 @@ def wall_time_on_nodes(table: pd.DataFrame, plan: PlannedRun, nodes: int) -> flo
     measuring at once: the jobs assigned longest first to the node that frees up first."""
     if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 1:
         raise ValueError(f"nodes must be a positive integer, got {nodes!r}")
-    busy = [0.0] * min(nodes, max(len(table) * plan.jobs_per_scene, 1))
-    for seconds in sorted(job_durations(table, plan), reverse=True):
+    jobs = sorted(job_durations(table, plan), reverse=True)
+    busy = [0.0] * min(nodes, max(len(jobs), 1))
+    for seconds in jobs:
         busy[busy.index(min(busy))] += seconds
     return max(busy) + float(table["evaluation_max_s"].sum())
 
@@ -221,7 +222,8 @@ def estimate_markdown(table: pd.DataFrame, plan: PlannedRun, profile: str = "") 
               f"{_duration(evaluation)}; total at most {_duration(baseline + evaluation)}** "
               f"(plus a minute or so for tables and figures).", "",
               f"On N identical nodes (`--resources timing=N`, README \"On a cluster\"; "
-              f"{len(table) * plan.jobs_per_scene} baseline jobs, so more nodes help nothing): "
+              f"{len(job_durations(table, plan))} baseline jobs, and more nodes than jobs "
+              f"help nothing): "
               + ", ".join(f"N = {n}: {_duration(wall_time_on_nodes(table, plan, n))}"
                           for n in NODE_COUNTS) + ".", "",
               "Per sample: wall time of one fresh measurement in the probe (its initial "
