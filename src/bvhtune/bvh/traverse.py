@@ -59,21 +59,40 @@ beyond the closest hit so far, so the counters).
 Ties (two triangles at exactly the same distance, e.g. at a shared edge) are broken by the
 smaller triangle id, so the closest hit does not depend on the order nodes are visited in:
 the image does not depend on the tree.
+
+Alpha cut-outs (issue 17; MTL ``map_d``): the ``_masked`` kernels take an
+:class:`AlphaMask` (a texture per triangle, -1 for opaque ones, the per-vertex texture
+coordinates and the packed texels).  A hit candidate that the kernel would accept (inside
+the query interval and, for closest hit, nearer than the best so far) on a masked triangle
+has its mask sampled at the hit's texture coordinates (bilinear, repeat wrap,
+:func:`texture_alpha`); below :data:`ALPHA_THRESHOLD` the candidate is skipped and traversal
+goes on.  Each such lookup increments ``counters[COUNTER_ALPHA_TESTS]`` (= 2) and each skip
+``counters[COUNTER_ALPHA_SKIPPED]`` (= 3): alpha tests are traversal work.  The test is
+compiled in only where a mask is passed: with ``alpha=None`` (``_alpha_rejects``'s
+overload for ``None`` is the constant False) the kernels are the plain ones, touch only
+``counters[0]`` and ``counters[1]``, and return the same hits.  The closest hit is then the
+nearest candidate (ties: smallest id) among those not cut away, whatever the tree.
 """
 
 from __future__ import annotations
+
+import math
+from typing import NamedTuple
 
 import numpy as np
 from llvmlite import ir
 from numba import carray, njit, prange, types
 from numba.core import cgutils
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 from .flat import BLOCK_ID_ROW, BLOCK_LANES, BLOCK_ROWS, NODE_ROWS, REF_ROW, FlatBVH
 from .pointers import stack_buffer_float64, stack_buffer_int32
 
 __all__ = ["ray_closest_hit", "ray_any_hit", "bvh_view", "ray_closest_hit_view", "ray_any_hit_view",
-           "trace_closest", "trace_any", "STACK_SIZE"]
+           "ray_closest_hit_masked_view", "ray_any_hit_masked_view", "alpha_view", "AlphaMask",
+           "make_alpha_mask", "texel_footprint", "texture_alpha", "ALPHA_THRESHOLD",
+           "COUNTER_ALPHA_TESTS", "COUNTER_ALPHA_SKIPPED", "trace_closest", "trace_any",
+           "STACK_SIZE"]
 
 #: traversal stack entries: depth 64 with up to 7 siblings pushed per level, plus the root
 STACK_SIZE = 7 * 64 + 8
@@ -84,6 +103,11 @@ _TINY = 1e-30
 _BOX_ERROR = 4.0 * 2.0**-24
 _NO_HIT = -1
 _FLT_MAX = np.float32(3.4028234663852886e38)
+#: counter slots of the masked kernels (0 and 1: node visits, triangle tests)
+COUNTER_ALPHA_TESTS = 2
+COUNTER_ALPHA_SKIPPED = 3
+#: a hit whose cut-out alpha is below this is skipped (bvhtune.scene.textures)
+ALPHA_THRESHOLD = 0.5
 
 
 # --- SIMD building blocks (LLVM IR through numba intrinsics) --------------------------------
@@ -460,6 +484,138 @@ def _block_watertight(blocks, block, ox, oy, oz, kx, ky, kz, sx, sy, sz, lt, lu,
 
 
 
+# --- alpha cut-outs ---------------------------------------------------------------------------
+
+class AlphaMask(NamedTuple):
+    """Cut-out masks for the ``_masked`` kernels (see the module docstring); build it with
+    :func:`make_alpha_mask`.  The texel layout is :mod:`bvhtune.scene.textures`' (RGBA
+    bytes, row 0 the image's top; channel 3 the mask)."""
+
+    triangle_texture: np.ndarray  # int32 (T,) mask texture of each triangle, -1 opaque
+    uvs: np.ndarray               # float32 (V, 2) texture coordinates per vertex
+    texels: np.ndarray            # uint8 (N, 4) every texture's texels, one after another
+    offset: np.ndarray            # int64 (K,) first texel of each texture
+    width: np.ndarray             # int32 (K,)
+    height: np.ndarray            # int32 (K,)
+
+
+def make_alpha_mask(triangle_texture, uvs, texels, offset, width, height) -> AlphaMask:
+    """Check and pack the arrays of an :class:`AlphaMask` (contiguous, the kernels' types)."""
+    mask = AlphaMask(np.ascontiguousarray(triangle_texture, np.int32),
+                     np.ascontiguousarray(uvs, np.float32),
+                     np.ascontiguousarray(np.asarray(texels).reshape(-1, 4), np.uint8),
+                     np.ascontiguousarray(offset, np.int64), np.ascontiguousarray(width, np.int32),
+                     np.ascontiguousarray(height, np.int32))
+    k = len(mask.offset)
+    if mask.width.shape != (k,) or mask.height.shape != (k,) or \
+            np.any(mask.width < 1) or np.any(mask.height < 1):
+        raise ValueError("alpha mask: offset, width and height need one positive entry per "
+                         "texture")
+    if k and np.any(mask.offset + mask.width.astype(np.int64) * mask.height > len(mask.texels)):
+        raise ValueError("alpha mask: a texture runs past the end of the texels")
+    if mask.uvs.ndim != 2 or mask.uvs.shape[1] != 2 or not np.all(np.isfinite(mask.uvs)):
+        raise ValueError("alpha mask: uvs must be finite, shape (V, 2)")
+    if mask.triangle_texture.ndim != 1 or (len(mask.triangle_texture) and (
+            mask.triangle_texture.min() < -1 or mask.triangle_texture.max() >= k)):
+        raise ValueError(f"alpha mask: triangle_texture must be -1 or a texture index "
+                         f"(0..{k - 1})")
+    return mask
+
+
+@njit(cache=True, inline="always")
+def texel_footprint(width, height, s, t):
+    """The four texels and weights of a bilinear lookup at texture coordinates (s, t).
+
+    Repeat wrap; t = 0 is the image's bottom row (OBJ ``vt``), texel centres at half-integer
+    positions.  Returns ``(i0, i1, j0, j1, fx, fy)``: columns i0, i1 = i0 + 1 and rows j0,
+    j1 = j0 + 1 (wrapped), blended by ``(1 - fx, fx)`` and ``(1 - fy, fy)``.
+    """
+    x = s * width - 0.5
+    y = (1.0 - t) * height - 0.5
+    x0 = math.floor(x)
+    y0 = math.floor(y)
+    i0 = np.int64(x0) % width
+    j0 = np.int64(y0) % height
+    return i0, (i0 + 1) % width, j0, (j0 + 1) % height, x - x0, y - y0
+
+
+@njit(cache=True, inline="always")
+def texture_alpha(texels, offset, width, height, tex, s, t):
+    """Bilinear mask value (channel 3, texel / 255) of texture ``tex`` at (s, t).
+
+    The arrays may be data pointers (``alpha_view``) or arrays: ``texels`` flat bytes."""
+    w = np.int64(width[tex])
+    i0, i1, j0, j1, fx, fy = texel_footprint(w, np.int64(height[tex]), s, t)
+    base = np.int64(offset[tex])
+    a00 = np.float64(texels[4 * (base + j0 * w + i0) + 3])
+    a10 = np.float64(texels[4 * (base + j0 * w + i1) + 3])
+    a01 = np.float64(texels[4 * (base + j1 * w + i0) + 3])
+    a11 = np.float64(texels[4 * (base + j1 * w + i1) + 3])
+    top = a00 + fx * (a10 - a00)
+    bottom = a01 + fx * (a11 - a01)
+    return (top + fy * (bottom - top)) * (1.0 / 255.0)
+
+
+@njit(cache=True, inline="always")
+def _hit_uv(tris, uvs, prim, u, v):
+    """Texture coordinates at barycentrics (u, v) of triangle ``prim`` (data pointers)."""
+    k = 3 * np.int64(prim)
+    a, b, c = 2 * np.int64(tris[k]), 2 * np.int64(tris[k + 1]), 2 * np.int64(tris[k + 2])
+    w = 1.0 - u - v
+    return (w * uvs[a] + u * uvs[b] + v * uvs[c],
+            w * uvs[a + 1] + u * uvs[b + 1] + v * uvs[c + 1])
+
+
+def _alpha_rejects(alpha, tris, prim, u, v, counters):
+    """True when the hit (prim, u, v) is cut away by the mask (numba only: see overload)."""
+    raise NotImplementedError
+
+
+@overload(_alpha_rejects, inline="always")
+def _alpha_rejects_impl(alpha, tris, prim, u, v, counters):
+    if isinstance(alpha, types.NoneType):
+        # no mask: a constant, so the plain kernels carry no trace of the test
+        return lambda alpha, tris, prim, u, v, counters: False
+
+    def impl(alpha, tris, prim, u, v, counters):
+        tri_texture, uvs, texels, offset, width, height = alpha
+        tex = tri_texture[prim]
+        if tex < 0:
+            return False
+        counters[COUNTER_ALPHA_TESTS] += 1
+        s, t = _hit_uv(tris, uvs, prim, u, v)
+        if texture_alpha(texels, offset, width, height, tex, s, t) < ALPHA_THRESHOLD:
+            counters[COUNTER_ALPHA_SKIPPED] += 1
+            return True
+        return False
+
+    return impl
+
+
+def _alpha_view_of(alpha):
+    raise NotImplementedError
+
+
+@overload(_alpha_view_of, inline="always")
+def _alpha_view_of_impl(alpha):
+    if isinstance(alpha, types.NoneType):
+        return lambda alpha: None
+
+    def impl(alpha):
+        return (_data_pointer(alpha.triangle_texture), _data_pointer(alpha.uvs),
+                _data_pointer(alpha.texels), _data_pointer(alpha.offset),
+                _data_pointer(alpha.width), _data_pointer(alpha.height))
+
+    return impl
+
+
+@njit(cache=True)
+def alpha_view(alpha):
+    """Data pointers of an :class:`AlphaMask` for the ``_masked`` kernels (None for None);
+    valid while ``alpha`` is alive, as :func:`bvh_view`."""
+    return _alpha_view_of(alpha)
+
+
 # --- single-ray kernels ----------------------------------------------------------------------
 
 @njit(cache=True, inline="always")
@@ -477,10 +633,11 @@ def _view(bvh):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """Closest hit of one ray on a ``_view`` of the BVH; see :func:`ray_closest_hit`.
 
-    ``counters`` is a pointer to the two int64 counters.
+    ``counters`` is a pointer to the two int64 counters (four with a mask); ``alpha`` an
+    ``alpha_view`` or None (the plain kernel).
     """
     (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref,
      leaf_triangles, tris, vs, robust, compact, blocks, block_prims, leaf_block) = view
@@ -574,6 +731,8 @@ def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                     if t > tmin and t <= best_t and t < np.inf:
                         prim = prim_ref[r]
                         if t < best_t or best_prim == _NO_HIT or prim < best_prim:
+                            if _alpha_rejects(alpha, tris, prim, u, v, counters):
+                                continue
                             best_t, best_prim, best_u, best_v = t, prim, u, v
                             far32 = _float32_up(best_t)
             else:
@@ -594,6 +753,9 @@ def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                             prim = block_prims[(block * BLOCK_ROWS + BLOCK_ID_ROW) * BLOCK_LANES
                                                + lane]
                             if t < best_t or best_prim == _NO_HIT or prim < best_prim:
+                                if _alpha_rejects(alpha, tris, prim, lu[lane], lv[lane],
+                                                  counters):
+                                    continue
                                 best_t, best_prim, best_u, best_v = t, prim, lu[lane], lv[lane]
                                 far32 = _float32_up(best_t)
         # pop the nearest entry that does not lie beyond the closest hit so far
@@ -614,7 +776,7 @@ def _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _any_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+def _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """Occlusion of one ray on a ``_view`` of the BVH; see :func:`ray_any_hit`."""
     (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref,
      leaf_triangles, tris, vs, robust, compact, blocks, block_prims, leaf_block) = view
@@ -665,6 +827,8 @@ def _any_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                     t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
                                          ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
                     if t > tmin and t < tmax:
+                        if _alpha_rejects(alpha, tris, prim_ref[r], u, v, counters):
+                            continue
                         hit = True
                         break
             else:
@@ -683,6 +847,10 @@ def _any_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                         lane = _cttz(hits)
                         hits &= hits - 1
                         if lt[lane] > tmin and lt[lane] < tmax:
+                            if _alpha_rejects(alpha, tris, block_prims[
+                                    (block * BLOCK_ROWS + BLOCK_ID_ROW) * BLOCK_LANES + lane],
+                                    lu[lane], lv[lane], counters):
+                                continue
                             hit = True
                             done = lane + 1
                             break
@@ -710,7 +878,7 @@ def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     every ray/triangle test in ``counters[1]``.  Kernels tracing many rays should take
     ``view = bvh_view(bvh)`` once and call :func:`ray_closest_hit_view` per ray.
     """
-    return _closest_hit(_view(bvh), ox, oy, oz, dx, dy, dz, tmin, tmax,
+    return _closest_hit(_view(bvh), None, ox, oy, oz, dx, dy, dz, tmin, tmax,
                         _data_pointer(counters))
 
 
@@ -721,7 +889,8 @@ def ray_any_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     Children are taken in lane order (for static layouts lane 0 holds the largest child):
     the first hit lane is descended into, the others are pushed.
     """
-    return _any_hit(_view(bvh), ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
+    return _any_hit(_view(bvh), None, ox, oy, oz, dx, dy, dz, tmin, tmax,
+                    _data_pointer(counters))
 
 
 @njit(cache=True)
@@ -736,28 +905,45 @@ def bvh_view(bvh):
 @njit(cache=True, error_model="numpy")
 def ray_closest_hit_view(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """:func:`ray_closest_hit` on a :func:`bvh_view`."""
-    return _closest_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
+    return _closest_hit(view, None, ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
+
+
+@njit(cache=True, error_model="numpy")
+def ray_closest_hit_masked_view(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+    """:func:`ray_closest_hit_view` honouring the cut-outs of ``alpha`` (an
+    :func:`alpha_view`, or None: then exactly the plain kernel).  With a mask, ``counters``
+    needs four slots (see the module docstring)."""
+    return _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax,
+                        _data_pointer(counters))
 
 
 @njit(cache=True, error_model="numpy")
 def ray_any_hit_view(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """:func:`ray_any_hit` on a :func:`bvh_view`."""
-    return _any_hit(view, ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
+    return _any_hit(view, None, ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
+
+
+@njit(cache=True, error_model="numpy")
+def ray_any_hit_masked_view(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+    """:func:`ray_any_hit_view` honouring the cut-outs of ``alpha`` (see
+    :func:`ray_closest_hit_masked_view`)."""
+    return _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
 
 
 # --- array wrappers: prange over chunks, each traced by a serial kernel ----------------------
 
 @njit(cache=True, error_model="numpy")
-def _closest_chunk(bvh, origins, directions, tmin, tmax, start, stop, t_out, prim_out, uv_out,
-                   ng_out, counters):
+def _closest_chunk(bvh, alpha, origins, directions, tmin, tmax, start, stop, t_out, prim_out,
+                   uv_out, ng_out, counters):
     """Closest hits of rays ``start:stop`` (serial), with the unit geometric normal."""
     view = _view(bvh)
+    mask = _alpha_view_of(alpha)
     count = _data_pointer(counters)
     vs = bvh.vertices
     tris = bvh.triangles
     for i in range(start, stop):
         t, prim, u, v = _closest_hit(
-            view, origins[i, 0], origins[i, 1], origins[i, 2],
+            view, mask, origins[i, 0], origins[i, 1], origins[i, 2],
             directions[i, 0], directions[i, 1], directions[i, 2], tmin[i], tmax[i], count)
         t_out[i] = t
         prim_out[i] = prim
@@ -780,35 +966,37 @@ def _closest_chunk(bvh, origins, directions, tmin, tmax, start, stop, t_out, pri
 
 
 @njit(cache=True, error_model="numpy")
-def _any_chunk(bvh, origins, directions, tmin, tmax, start, stop, hit_out, counters):
+def _any_chunk(bvh, alpha, origins, directions, tmin, tmax, start, stop, hit_out, counters):
     view = _view(bvh)
+    mask = _alpha_view_of(alpha)
     count = _data_pointer(counters)
     for i in range(start, stop):
         hit_out[i] = _any_hit(
-            view, origins[i, 0], origins[i, 1], origins[i, 2],
+            view, mask, origins[i, 0], origins[i, 1], origins[i, 2],
             directions[i, 0], directions[i, 1], directions[i, 2], tmin[i], tmax[i], count)
 
 
 @njit(cache=True, parallel=True)
-def _trace_closest(bvh, origins, directions, tmin, tmax, t_out, prim_out, uv_out, ng_out, counters):
+def _trace_closest(bvh, alpha, origins, directions, tmin, tmax, t_out, prim_out, uv_out, ng_out,
+                   counters):
     # the per-ray loop lives in a separate serial function: inside a parfor body it compiled
     # to markedly slower code (measured at one thread)
     n = origins.shape[0]
     n_chunks = counters.shape[0]
     chunk = (n + n_chunks - 1) // n_chunks
     for c in prange(n_chunks):
-        _closest_chunk(bvh, origins, directions, tmin, tmax, c * chunk, min(n, (c + 1) * chunk),
-                       t_out, prim_out, uv_out, ng_out, counters[c])
+        _closest_chunk(bvh, alpha, origins, directions, tmin, tmax, c * chunk,
+                       min(n, (c + 1) * chunk), t_out, prim_out, uv_out, ng_out, counters[c])
 
 
 @njit(cache=True, parallel=True)
-def _trace_any(bvh, origins, directions, tmin, tmax, hit_out, counters):
+def _trace_any(bvh, alpha, origins, directions, tmin, tmax, hit_out, counters):
     n = origins.shape[0]
     n_chunks = counters.shape[0]
     chunk = (n + n_chunks - 1) // n_chunks
     for c in prange(n_chunks):
-        _any_chunk(bvh, origins, directions, tmin, tmax, c * chunk, min(n, (c + 1) * chunk),
-                   hit_out, counters[c])
+        _any_chunk(bvh, alpha, origins, directions, tmin, tmax, c * chunk,
+                   min(n, (c + 1) * chunk), hit_out, counters[c])
 
 
 def _ray_arrays(bvh, origins, directions, tmin, tmax):
@@ -833,33 +1021,58 @@ def _chunks(n: int) -> int:
     return max(1, min(256, n // 64))
 
 
-def trace_closest(bvh: FlatBVH, origins, directions, tmin=0.0, tmax=np.inf) -> dict:
+def _check_alpha(bvh: FlatBVH, alpha):
+    if alpha is None:
+        return 2
+    if not isinstance(alpha, AlphaMask):
+        raise TypeError(f"alpha must be an AlphaMask (make_alpha_mask) or None, got "
+                        f"{type(alpha).__name__}")
+    if alpha.triangle_texture.shape != (len(bvh.triangles),) or \
+            alpha.uvs.shape != (len(bvh.vertices), 2):
+        raise ValueError(f"alpha mask: needs one texture index per triangle "
+                         f"({len(bvh.triangles)}) and one uv per vertex ({len(bvh.vertices)})")
+    return 4
+
+
+def _counter_totals(counters: np.ndarray) -> dict:
+    totals = {"node_visits": int(counters[:, 0].sum()),
+              "triangle_tests": int(counters[:, 1].sum())}
+    if counters.shape[1] > 2:
+        totals["alpha_tests"] = int(counters[:, COUNTER_ALPHA_TESTS].sum())
+        totals["alpha_skipped"] = int(counters[:, COUNTER_ALPHA_SKIPPED].sum())
+    return totals
+
+
+def trace_closest(bvh: FlatBVH, origins, directions, tmin=0.0, tmax=np.inf, alpha=None) -> dict:
     """Closest hits for arrays of rays (N, 3).
 
     Returns a dict of ``t`` (inf on a miss), ``prim`` (-1 on a miss), ``u``, ``v``, the unit
     geometric normal ``Ng`` (cross(v1 - v0, v2 - v0), zero on a miss), and the totals
-    ``node_visits`` and ``triangle_tests``.
+    ``node_visits`` and ``triangle_tests``; with an :class:`AlphaMask` ``alpha``, cut-outs
+    are honoured and ``alpha_tests`` and ``alpha_skipped`` are counted too.
     """
     origins, directions, tmin, tmax = _ray_arrays(bvh, origins, directions, tmin, tmax)
+    slots = _check_alpha(bvh, alpha)
     n = len(origins)
     t = np.empty(n, np.float64)
     prim = np.empty(n, np.int32)
     uv = np.empty((n, 2), np.float64)
     ng = np.empty((n, 3), np.float64)
-    counters = np.zeros((_chunks(n), 2), np.int64)
+    counters = np.zeros((_chunks(n), slots), np.int64)
     if n:
-        _trace_closest(bvh, origins, directions, tmin, tmax, t, prim, uv, ng, counters)
+        _trace_closest(bvh, alpha, origins, directions, tmin, tmax, t, prim, uv, ng, counters)
     return {"t": t, "prim": prim, "u": uv[:, 0], "v": uv[:, 1], "Ng": ng,
-            "node_visits": int(counters[:, 0].sum()), "triangle_tests": int(counters[:, 1].sum())}
+            **_counter_totals(counters)}
 
 
-def trace_any(bvh: FlatBVH, origins, directions, tmin=0.0, tmax=np.inf) -> dict:
-    """Occlusion for arrays of rays: ``hit`` (bool per ray) and the counter totals."""
+def trace_any(bvh: FlatBVH, origins, directions, tmin=0.0, tmax=np.inf, alpha=None) -> dict:
+    """Occlusion for arrays of rays: ``hit`` (bool per ray) and the counter totals (with
+    ``alpha``, see :func:`trace_closest`)."""
     origins, directions, tmin, tmax = _ray_arrays(bvh, origins, directions, tmin, tmax)
+    slots = _check_alpha(bvh, alpha)
     n = len(origins)
     hit = np.zeros(n, np.bool_)
-    counters = np.zeros((_chunks(n), 2), np.int64)
+    counters = np.zeros((_chunks(n), slots), np.int64)
     if n:
-        _trace_any(bvh, origins, directions, tmin, tmax, hit, counters)
-    return {"hit": hit, "node_visits": int(counters[:, 0].sum()),
-            "triangle_tests": int(counters[:, 1].sum())}
+        _trace_any(bvh, alpha, origins, directions, tmin, tmax, hit, counters)
+    return {"hit": hit, **_counter_totals(counters)}
