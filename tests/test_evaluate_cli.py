@@ -116,7 +116,7 @@ def test_a_prediction_to_render_needs_the_scenes_cameras(baselines, mesh_dir, tm
 
 def test_errors_name_the_problem(baselines, tmp_path, capsys):
     assert main(["metrics", "--evaluation", str(tmp_path / "missing"), "--out", str(tmp_path)]) == 2
-    assert "missing: not a directory" in capsys.readouterr().err
+    assert "missing: no such file or directory" in capsys.readouterr().err
     (tmp_path / "empty").mkdir()
     assert main(["metrics", "--evaluation", str(tmp_path / "empty"), "--out", str(tmp_path)]) == 2
     assert "splits.csv" in capsys.readouterr().err

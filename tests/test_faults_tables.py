@@ -11,6 +11,7 @@ import pytest
 
 from bvhtune.bvh.config import RECOMMENDED
 from bvhtune.cli.main import main
+from bvhtune.contracts import columns
 from bvhtune.evaluate.tables import EVALUATION_TABLES, read_table
 from bvhtune.tune.store import TraceFileError, read_trace, write_trace
 
@@ -51,7 +52,6 @@ def test_collect_traces_refuses_a_nan_indicator_naming_the_file(tmp_path, capsys
 def _evaluation(folder, value):
     """Minimal evaluation tables: one validation camera whose prediction has ``value``."""
     folder.mkdir()
-    columns = EVALUATION_TABLES
     measured = {"build_s": 0.1, "render_s": 0.2, "node_visits": 10, "triangle_tests": 5,
                 "rays": 64}
     pd.DataFrame([{"split": 0, "split_seed": 1, "scene": "s", "camera": 3,
@@ -61,7 +61,7 @@ def _evaluation(folder, value):
                    "feasible": True, **measured, "value": value}]
                  ).to_csv(folder / "predictions.csv", index=False)
     for name in ("searches.csv", "recommended.csv", "models.csv"):
-        pd.DataFrame(columns=list(columns[name])).to_csv(folder / name, index=False)
+        pd.DataFrame(columns=columns(EVALUATION_TABLES[name])).to_csv(folder / name, index=False)
 
 
 def test_read_table_refuses_a_feasible_row_without_a_value(tmp_path):

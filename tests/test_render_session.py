@@ -148,7 +148,7 @@ def test_preview_writes_png(tmp_path, scene):
 def test_render_command_json(tmp_path, capsys, repo_root):
     out = tmp_path / "cb.png"
     args = ["render", "--scene", str(repo_root / "scenes" / "cornell_box.yaml"), "--camera", "1",
-            "--spp", "2", "--width", "24", "--height", "16", "--seed", "3",
+            "--spp", "2", "--width", "24", "--height", "16", "--render-seed", "3",
             "--config", '{"branchingFactor": 4, "maxLeafSize": 4}', "--out", str(out),
             "--npy", str(tmp_path / "cb.npy"), "--json"]
     assert main(args) == 0

@@ -82,7 +82,7 @@ rule preview:
     shell:
         "bvhtune render --scene {input.scene} {params.detail} --cameras {input.cameras}"
         " --camera {params.camera} --spp {params.spp} --width {params.width}"
-        " --height {params.height} --bounces {params.bounces} --out {output.image}"
+        " --height {params.height} --max-bounces {params.bounces} --out {output.image}"
         " --json > {output.info} 2> {log}"
 
 

@@ -89,3 +89,88 @@ def index_list(text: str) -> list[int]:
     if len(set(values)) != len(values):
         raise argparse.ArgumentTypeError(f"lists an index twice: {text!r}")
     return values
+
+
+# -- options shared by several commands: one spelling each, the defaults from the settings
+# dataclass and the estimators' get_params(), so each default is written once ----------
+#: MeasurementSettings field -> (type, help) of its option --<field with dashes>
+_MEASUREMENT_OPTIONS = {
+    "width": (positive_int, "image width in pixels"),
+    "height": (positive_int, "image height in pixels"),
+    "max_bounces": (non_negative_int, "path length limit (§3.1: 3)"),
+    "render_seed": (non_negative_int, "seed of the path tracer"),
+    "repeats": (positive_int, "measurements per configuration (medians are used)"),
+    "threads": (positive_int, "render threads (default: all)"),
+}
+
+
+def add_measurement_arguments(p, fields=tuple(_MEASUREMENT_OPTIONS), **defaults) -> None:
+    """``--width --height --max-bounces --render-seed --repeats --threads`` (those of
+    ``fields``), named and defaulted after :class:`bvhtune.tune.store.MeasurementSettings`;
+    ``defaults`` overrides a default (a preview's larger image)."""
+    from bvhtune.tune.store import MeasurementSettings
+
+    base = MeasurementSettings()
+    for name in fields:
+        kind, text = _MEASUREMENT_OPTIONS[name]
+        default = defaults.get(name, getattr(base, name))
+        p.add_argument(f"--{name.replace('_', '-')}", type=kind, default=default,
+                       help=f"{text} (default {default})")
+
+
+#: RBFGreedyGQ parameter -> (option, type, help)
+_RBF_OPTIONS = {
+    "n_features": ("--rbf-features", positive_int, "RBF feature count (paper: 100)"),
+    "width": ("--rbf-width", positive_number, "RBF width ω (paper: 1)"),
+    "learning_rate": ("--learning-rate", positive_number, "Greedy-GQ step α"),
+    "n_epochs": ("--epochs", positive_int, "passes over the training samples"),
+    "decay": ("--decay", non_negative_number, "epoch e uses α / (1 + decay·e)"),
+}
+
+
+def add_rbf_arguments(p) -> None:
+    """The RBF model's options (§4.2) with the defaults of ``RBFGreedyGQ().get_params()``,
+    and ``--step`` (how the Greedy-GQ step is kept stable)."""
+    from bvhtune.predict.rbf import STEP_RULES, RBFGreedyGQ
+
+    params = RBFGreedyGQ().get_params()
+    g = p.add_argument_group("RBF model (§4.2)")
+    for name, (option, kind, text) in _RBF_OPTIONS.items():
+        g.add_argument(option, dest=f"rbf_{name}", type=kind, default=params[name],
+                       help=f"{text} (default {params[name]})")
+    g.add_argument("--step", dest="rbf_step", choices=STEP_RULES, default=params["step"],
+                   help="how the Greedy-GQ step is kept stable (this reproduction's choice: the "
+                        "paper gives a constant α and neither its value nor the passes)")
+
+
+def rbf_params(args) -> dict:
+    """The RBFGreedyGQ parameters of :func:`add_rbf_arguments`' options."""
+    return {name: getattr(args, f"rbf_{name}") for name in (*_RBF_OPTIONS, "step")}
+
+
+def add_ridge_argument(p) -> None:
+    from bvhtune.predict.rbf import RidgeOracle
+
+    alpha = RidgeOracle().get_params()["alpha"]
+    p.add_argument("--ridge-alpha", type=positive_number, default=alpha,
+                   help=f"regularisation of the ridge oracle (default {alpha})")
+
+
+def add_trace_arguments(p) -> None:
+    """``--traces FILE...``: the baseline trace files (the workflow names each, so its DAG
+    is the data flow; a directory stands for every trace file below it)."""
+    from pathlib import Path
+
+    p.add_argument("--traces", required=True, nargs="+", type=Path, metavar="TRACE",
+                   help="baseline trace files (camera_*.json), or directories holding them")
+
+
+def default_cache(args):
+    """--cache, or <traces>/cache when --traces is one directory."""
+    if args.cache is not None:
+        return args.cache
+    if len(args.traces) == 1 and args.traces[0].is_dir():
+        return args.traces[0] / "cache"
+    from bvhtune.cli.main import UserError
+
+    raise UserError("--cache is needed when --traces names trace files")

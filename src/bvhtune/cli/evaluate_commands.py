@@ -16,8 +16,8 @@ from pathlib import Path
 from bvhtune.cli import arguments
 from bvhtune.cli.main import UserError
 
-#: file name of the evaluation's metadata (seeds, parameters, counts)
-EVALUATION_JSON = "evaluation.json"
+from bvhtune.contracts import artifact
+from bvhtune.evaluate.tables import EVALUATION_TABLES, METRIC_TABLES
 
 
 def register(subparsers) -> None:
@@ -33,8 +33,7 @@ def register(subparsers) -> None:
                     "are predicted; predicted configurations are measured on their camera "
                     "(traces first, then the measurement cache, then a render).",
     )
-    p.add_argument("--traces", required=True, type=Path,
-                   help="directory holding the baseline trace files (searched recursively)")
+    arguments.add_trace_arguments(p)
     p.add_argument("--splits", type=arguments.positive_int, default=15, help="number of random splits (paper: 15)")
     p.add_argument("--train-fraction", type=arguments.open_fraction, default=0.8,
                    help="fraction of each scene's cameras used for training (paper: 0.8)")
@@ -49,7 +48,8 @@ def register(subparsers) -> None:
                    help="camera table of each scene, {scene} replaced by its name "
                         "(needed only when a prediction must be rendered)")
     p.add_argument("--cache", type=Path, default=None,
-                   help="measurement cache directory (default: <traces>/cache)")
+                   help="measurement cache directory (default: <traces>/cache when --traces is "
+                        "one directory)")
     p.add_argument("--indicators", default=None,
                    help="indicator table of each scene (`bvhtune indicators`), {scene} replaced "
                         "by its name: the states are taken from it (default: the states the "
@@ -57,21 +57,12 @@ def register(subparsers) -> None:
     p.add_argument("--camera-normalisation", choices=CAMERA_NORMALISATIONS, default=None,
                    help="normalise the camera and target coordinates of the --indicators tables "
                         "again with this reading (default: as the tables were written)")
-    p.add_argument("--rbf-features", type=arguments.positive_int, default=100, help="RBF feature count (paper: 100)")
-    p.add_argument("--rbf-width", type=arguments.positive_number, default=1.0, help="RBF width ω (paper: 1)")
-    p.add_argument("--learning-rate", type=arguments.positive_number, default=0.5, help="Greedy-GQ step α")
-    p.add_argument("--epochs", type=arguments.positive_int, default=20, help="passes over the training samples")
-    p.add_argument("--decay", type=arguments.non_negative_number, default=0.2,
-                   help="epoch e uses α / (1 + decay·e)")
-    p.add_argument("--step", choices=STEP_RULES, default="normalised",
-                   help="how the Greedy-GQ step is kept stable (this reproduction's choice: "
-                        "the paper gives a constant α and neither its value nor the passes)")
+    arguments.add_rbf_arguments(p)
     p.add_argument("--rbf-also-step", choices=STEP_RULES, default=None,
                    help="also train and evaluate, in the same pass, an RBF model with this step "
                         "rule (predictor rbf_<rule>, e.g. rbf_bounded: the paper's constant α "
                         "wherever it is stable)")
-    p.add_argument("--ridge-alpha", type=arguments.positive_number, default=1e-3,
-                   help="regularisation of the ridge oracle")
+    arguments.add_ridge_argument(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=run_evaluate)
 
@@ -79,8 +70,9 @@ def register(subparsers) -> None:
         "metrics",
         help="compute the §5.1-5.2 metric tables from an evaluation directory",
     )
-    m.add_argument("--evaluation", required=True, type=Path,
-                   help="output directory of `bvhtune evaluate`")
+    m.add_argument("--evaluation", required=True, nargs="+", type=Path, metavar="TABLE",
+                   help="the tables of `bvhtune evaluate` (" + ", ".join(EVALUATION_TABLES)
+                        + "), or its output directory")
     m.add_argument("--out", required=True, type=Path, help="output directory of the metric tables")
     m.add_argument("--json", action="store_true", help="print the pooled summary as JSON")
     m.set_defaults(func=run_metrics)
@@ -102,15 +94,16 @@ def _restate(traces, paths, camera_normalisation):
     a table that cannot serve is named by its file."""
     import pandas as pd
 
+    from bvhtune.contracts import read_table
     from bvhtune.evaluate.protocol import restate
 
     parts, used = [], set()
     for scene, path in paths.items():
         try:
-            table = pd.read_csv(path)
+            table = read_table(path)
         except FileNotFoundError:
             raise UserError(f"--indicators: no indicator table {path} for scene {scene!r}") from None
-        except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        except (OSError, ValueError) as exc:
             raise UserError(f"--indicators: {path} is not an indicator table ({exc})") from None
         table.insert(0, "scene", scene)
         try:
@@ -129,12 +122,10 @@ def _restate(traces, paths, camera_normalisation):
 def run_evaluate(args) -> int:
     from bvhtune.evaluate.measure import CachedRenderMeasure, trace_settings
     from bvhtune.evaluate.protocol import load_traces, make_splits, run_protocol
-    from bvhtune.evaluate.tables import write_table
-    from bvhtune.tune.store import write_json_atomic
+    from bvhtune.atomic import write_json_atomic
+    from bvhtune.contracts import write_table
 
-    if not args.traces.is_dir():
-        raise UserError(f"--traces {args.traces}: not a directory")
-    traces, recommended, paths = load_traces(args.traces)
+    traces, recommended, paths = _load_traces(args.traces)
     settings = trace_settings(paths)
     scenes = sorted(settings)
 
@@ -147,7 +138,7 @@ def run_evaluate(args) -> int:
         return {s: Path(pattern.replace("{scene}", s)) for s in scenes}
 
     measure = CachedRenderMeasure(paths_for(args.scene_path), paths_for(args.cameras_path),
-                                  settings, args.cache if args.cache else args.traces / "cache")
+                                  settings, arguments.default_cache(args))
     camera_normalisation = None
     if args.indicators is not None:
         traces, camera_normalisation = _restate(traces, paths_for(args.indicators),
@@ -156,12 +147,10 @@ def run_evaluate(args) -> int:
         raise UserError("--camera-normalisation needs --indicators (the tables to normalise)")
     cameras = traces.loc[:, ["scene", "camera"]].drop_duplicates()
     splits = make_splits(cameras, args.splits, args.train_fraction, args.seed)
-    rbf_params = {"n_features": args.rbf_features, "width": args.rbf_width,
-                  "learning_rate": args.learning_rate, "n_epochs": args.epochs,
-                  "decay": args.decay, "step": args.step}
+    rbf_params = arguments.rbf_params(args)
     variants = {}
     if args.rbf_also_step is not None:
-        if args.rbf_also_step == args.step:
+        if args.rbf_also_step == args.rbf_step:
             raise UserError(f"--rbf-also-step {args.rbf_also_step} is the --step already evaluated")
         variants[f"rbf_{args.rbf_also_step}"] = {"step": args.rbf_also_step}
     try:
@@ -173,15 +162,15 @@ def run_evaluate(args) -> int:
         measure.close()
 
     out = args.out
-    write_table(result.splits, out / "splits.csv")
-    write_table(result.predictions, out / "predictions.csv")
-    write_table(result.searches, out / "searches.csv")
-    write_table(result.recommended, out / "recommended.csv")
-    write_table(result.models, out / "models.csv")
+    for name, table in (("splits", result.splits), ("predictions", result.predictions),
+                        ("searches", result.searches),
+                        ("evaluation_recommended", result.recommended),
+                        ("models", result.models)):
+        write_table(table, out / Path(artifact(name).path).name, name)
     agreement = (result.models[result.models["predictor"] == "rbf"]
                  .groupby("objective")["oracle_agreement"].mean().to_dict())
     metadata = {
-        "traces": str(args.traces), "trace_files": len(paths), "scenes": scenes,
+        "traces": _traces_text(args.traces), "trace_files": len(paths), "scenes": scenes,
         "objectives": sorted(result.predictions["objective"].unique()),
         "splits": args.splits, "train_fraction": args.train_fraction, "seed": args.seed,
         "split_seeds": sorted(set(int(s) for s in result.splits["split_seed"])),
@@ -194,13 +183,54 @@ def run_evaluate(args) -> int:
         "settings": {s: settings[s].to_dict() for s in scenes},
         "versions": _versions(),
     }
-    write_json_atomic(out / EVALUATION_JSON, metadata)
+    write_json_atomic(out / Path(artifact("evaluation_meta").path).name, metadata)
     if args.json:
         print(json.dumps(metadata, indent=1))
     return 0
 
 
+def _load_traces(sources):
+    from bvhtune.evaluate.protocol import load_traces
+
+    try:
+        return load_traces(sources)
+    except FileNotFoundError as exc:
+        raise UserError(f"--traces: {exc}") from None
+
+
+def _traces_text(sources) -> str:
+    """--traces as recorded in the metadata: the directory given (as before), or the
+    common folder of the trace files named."""
+    import os
+
+    if len(sources) == 1:
+        return str(sources[0])
+    return os.path.commonpath([str(p) for p in sources])
+
+
+def _tables(given, names, option):
+    """{artifact name: table} of ``names``, from the files ``given`` (matched by file name)
+    or the directory among them."""
+    from bvhtune.contracts import read_table
+
+    files = {}
+    for path in given:
+        if path.is_dir():
+            files.update({Path(artifact(n).path).name: path / Path(artifact(n).path).name
+                          for n in names})
+        else:
+            files[path.name] = path
+    tables = {}
+    for name in names:
+        file = Path(artifact(name).path).name
+        if file not in files:
+            raise UserError(f"{option}: no {file} given")
+        tables[name] = read_table(files[file], name)
+    return tables
+
+
 def run_metrics(args) -> int:
+    from bvhtune.contracts import write_table
     from bvhtune.evaluate.metrics import (
         converged_speedups,
         predictor_metrics,
@@ -208,22 +238,21 @@ def run_metrics(args) -> int:
         summarise_converged,
         summarise_models,
     )
-    from bvhtune.evaluate.tables import EVALUATION_TABLES, read_table, write_table
 
-    ev = args.evaluation
-    if not ev.is_dir():
-        raise UserError(f"--evaluation {ev}: not a directory")
-    tables = {name: read_table(ev / name, columns) for name, columns in EVALUATION_TABLES.items()}
-    fig4 = converged_speedups(tables["searches.csv"], tables["recommended.csv"])
-    per_row = predictor_metrics(tables["predictions.csv"], tables["searches.csv"],
-                                tables["recommended.csv"])
+    for path in args.evaluation:
+        if not path.exists():
+            raise UserError(f"--evaluation {path}: no such file or directory")
+    tables = _tables(args.evaluation, list(EVALUATION_TABLES.values()), "--evaluation")
+    fig4 = converged_speedups(tables["searches"], tables["evaluation_recommended"])
+    per_row = predictor_metrics(tables["predictions"], tables["searches"],
+                                tables["evaluation_recommended"])
     summary = summarise(per_row)
     out = args.out
-    write_table(fig4, out / "converged_speedups.csv")
-    write_table(summarise_converged(fig4), out / "converged_summary.csv")
-    write_table(per_row, out / "predictor_metrics.csv")
-    write_table(summary, out / "summary.csv")
-    write_table(summarise_models(tables["models.csv"]), out / "model_summary.csv")
+    for name, table in (("converged_speedups", fig4),
+                        ("converged_summary", summarise_converged(fig4)),
+                        ("predictor_metrics", per_row), ("summary", summary),
+                        ("model_summary", summarise_models(tables["models"]))):
+        write_table(table, out / Path(artifact(name).path).name, name)
     if args.json:
         pooled = summary[summary["scene"] == "all"]
         print(json.dumps(json.loads(pooled.to_json(orient="records")), indent=1))

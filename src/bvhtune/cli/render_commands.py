@@ -67,8 +67,8 @@ def render(args) -> int:
     check_image(args.width, args.height)
     scene, loader_warnings = _load(args)
     camera = _camera(scene, args)
-    session = RenderSession(scene, args.width, args.height, max_bounces=args.bounces,
-                            seed=args.seed, threads=args.threads, mode=args.mode)
+    session = RenderSession(scene, args.width, args.height, max_bounces=args.max_bounces,
+                            seed=args.render_seed, threads=args.threads, mode=args.mode)
     result = session.render_progressive(config, camera, args.spp)
     png = save_png(Path(args.out), result.image, exposure=args.exposure)
     record = {
@@ -78,8 +78,8 @@ def render(args) -> int:
         "width": args.width,
         "height": args.height,
         "spp": args.spp,
-        "max_bounces": args.bounces,
-        "seed": args.seed,
+        "max_bounces": args.max_bounces,
+        "seed": args.render_seed,
         "mode": args.mode,
         "build_s": result.build_s,
         "render_s": result.render_s,
@@ -120,11 +120,11 @@ def preview(args) -> int:
         summary = render_contact_sheet(scene, args.out, [path[k] for k in args.cameras],
                                        [f"camera {k}" for k in args.cameras], width=args.width,
                                        height=args.height, spp=args.spp,
-                                       max_bounces=args.bounces, seed=args.seed,
+                                       max_bounces=args.max_bounces, seed=args.render_seed,
                                        exposure=args.exposure, threads=args.threads)
     else:
         summary = render_preview(scene, args.out, width=args.width, height=args.height,
-                                 spp=args.spp, max_bounces=args.bounces, seed=args.seed,
+                                 spp=args.spp, max_bounces=args.max_bounces, seed=args.render_seed,
                                  exposure=args.exposure, npy=args.npy, threads=args.threads)
     summary["warnings"] = loader_warnings
     print(json.dumps(summary) if args.json else f"{scene.name} -> {summary['png']}")
@@ -144,7 +144,7 @@ def bench_render(args) -> int:
         args.scene = path
         scene, _ = _load(args)
         record = run(scene, config, width=args.width, height=args.height,
-                     max_bounces=args.bounces, seed=args.seed, repeats=args.repeats,
+                     max_bounces=args.max_bounces, seed=args.render_seed, repeats=args.repeats,
                      threads=args.threads)
         record["scene_file"] = str(path)
         record["detail"] = args.detail
@@ -158,16 +158,12 @@ def _add_common(p, *, width=128, height=128, spp=None) -> None:
     p.add_argument("--scene", required=True, help="scene file (scenes/*.yaml) or a mesh file")
     p.add_argument("--detail", type=arguments.detail, default=None,
                    help="stand-in detail: a positive number or 'paper' (default: the file's)")
-    p.add_argument("--width", type=arguments.positive_int, default=width)
-    p.add_argument("--height", type=arguments.positive_int, default=height)
+    arguments.add_measurement_arguments(
+        p, ("width", "height", "max_bounces", "render_seed", "threads"), width=width,
+        height=height)
     if spp is not None:
         p.add_argument("--spp", type=arguments.positive_int, default=spp,
                        help="frames of one sample per pixel, averaged (progressive)")
-    p.add_argument("--bounces", type=arguments.non_negative_int, default=3,
-                   help="path length limit (§3.1: 3)")
-    p.add_argument("--seed", type=arguments.non_negative_int, default=0)
-    p.add_argument("--threads", type=arguments.positive_int, default=None,
-                   help="worker threads (default: all)")
 
 
 def register(subparsers) -> None:
@@ -208,12 +204,7 @@ def register(subparsers) -> None:
                    help="scene file; repeat for several (default: every scenes/*.yaml)")
     p.add_argument("--scenes-dir", default="scenes")
     p.add_argument("--detail", type=arguments.detail, default=None)
-    p.add_argument("--width", type=arguments.positive_int, default=128)
-    p.add_argument("--height", type=arguments.positive_int, default=128)
-    p.add_argument("--bounces", type=arguments.non_negative_int, default=3)
-    p.add_argument("--seed", type=arguments.non_negative_int, default=0)
-    p.add_argument("--repeats", type=arguments.positive_int, default=5)
-    p.add_argument("--threads", type=arguments.positive_int, default=None)
+    arguments.add_measurement_arguments(p, repeats=5)
     p.add_argument("--config", help="Table 1 configuration as JSON (default: recommended)")
     p.add_argument("--compact-json", action="store_true", help="print the JSON on one line")
     p.set_defaults(func=bench_render)

@@ -31,21 +31,29 @@ import platform
 import sys
 from pathlib import Path
 
+from bvhtune.cli.evaluate_commands import _load_traces, _tables, _traces_text
 from bvhtune.cli.main import UserError
+from bvhtune.contracts import artifact
 from bvhtune.cli import arguments
 
-#: what each study writes (file names inside --out)
-FRONTIER_FILES = ("frontier.csv", "frontier_summary.csv")
-HYBRID_FILES = ("hybrid_run.csv", "hybrid_run_summary.csv", "hybrid_run.json")
-MODEL_SIZE_FILES = ("model_size.csv", "model_size_predictions.csv", "model_size_summary.csv",
-                    "model_size.json")
-REPEATS_FILES = ("repeats_raw.csv", "repeats_candidates.csv", "repeats_stability.csv",
-                 "repeats_retest.csv", "repeats_summary.csv", "repeats.json")
+
+
+def _file(name: str) -> str:
+    """The file name (inside --out) of a study's artifact (bvhtune.contracts)."""
+    return Path(artifact(name).path).name
+
+
+#: what each study writes: artifact names of bvhtune.contracts, in the order written
+FRONTIER_FILES = ("frontier", "frontier_summary")
+HYBRID_FILES = ("hybrid_run", "hybrid_run_summary", "hybrid_run_meta")
+MODEL_SIZE_FILES = ("model_size", "model_size_predictions", "model_size_summary",
+                    "model_size_meta")
+REPEATS_FILES = ("repeats_raw", "repeats_candidates", "repeats_stability", "repeats_retest",
+                 "repeats_summary", "repeats_meta")
 
 
 def _add_rendering(p: argparse.ArgumentParser, needed: bool) -> None:
-    p.add_argument("--traces", required=True, type=Path,
-                   help="directory holding the baseline trace files (searched recursively)")
+    arguments.add_trace_arguments(p)
     p.add_argument("--scene-path", default="scenes/{scene}.yaml",
                    help="scene file of each scene, {scene} replaced by its name")
     p.add_argument("--cameras-path", default=None, required=needed,
@@ -60,30 +68,10 @@ def _add_rendering(p: argparse.ArgumentParser, needed: bool) -> None:
 
 def _add_cache(p: argparse.ArgumentParser, writer: str) -> None:
     p.add_argument("--cache", type=Path, default=None,
-                   help="measurement cache directory (default: <traces>/cache)")
+                   help="measurement cache directory (default: <traces>/cache when --traces is "
+                        "one directory)")
     p.add_argument("--writer", default=writer,
                    help="name prefix of this run's cache segment (e.g. the workflow job)")
-
-
-def _add_rbf(p: argparse.ArgumentParser) -> None:
-    from bvhtune.predict.rbf import STEP_RULES
-
-    g = p.add_argument_group("RBF model (§4.2; as `bvhtune evaluate`)")
-    g.add_argument("--rbf-features", type=arguments.positive_int, default=100,
-                   help="RBF feature count (paper: 100)")
-    g.add_argument("--rbf-width", type=arguments.positive_number, default=1.0, help="RBF width ω (paper: 1)")
-    g.add_argument("--learning-rate", type=arguments.positive_number, default=0.5, help="Greedy-GQ step α")
-    g.add_argument("--epochs", type=arguments.positive_int, default=20,
-                   help="passes over the training samples")
-    g.add_argument("--decay", type=arguments.non_negative_number, default=0.2, help="epoch e uses α / (1 + decay·e)")
-    g.add_argument("--step", choices=STEP_RULES, default="normalised",
-                   help="how the Greedy-GQ step is kept stable")
-
-
-def _rbf_params(args) -> dict:
-    return {"n_features": args.rbf_features, "width": args.rbf_width,
-            "learning_rate": args.learning_rate, "n_epochs": args.epochs,
-            "decay": args.decay, "step": args.step}
 
 
 def register(subparsers) -> None:
@@ -102,9 +90,9 @@ def register(subparsers) -> None:
 
     f = sub.add_parser("frontier", help="study 1: overhead beyond the roofline against the "
                                         "roofline fraction reached, every strategy")
-    f.add_argument("--evaluation", required=True, type=Path,
-                   help="output directory of `bvhtune evaluate` (searches, recommended, "
-                        "predictions)")
+    f.add_argument("--evaluation", required=True, nargs="+", type=Path, metavar="TABLE",
+                   help="searches.csv, recommended.csv and predictions.csv of `bvhtune "
+                        "evaluate`, or its output directory")
     f.add_argument("--hybrid-run", type=Path, default=None,
                    help="hybrid_run.csv of `bvhtune tradeoff hybrid-run` (the real run)")
     f.add_argument("--caps", nargs="+", type=arguments.positive_int, default=list(DEFAULT_CAPS),
@@ -129,7 +117,7 @@ def register(subparsers) -> None:
                    help="empty models, or warm-started from the other scenes' baselines")
     h.add_argument("--runs", type=arguments.positive_int, default=1, help="independent runs per ε")
     h.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the runs")
-    _add_rbf(h)
+    arguments.add_rbf_arguments(h)
     h.add_argument("--out", required=True, type=Path, help="output directory")
     h.set_defaults(func=run_hybrid)
 
@@ -145,9 +133,8 @@ def register(subparsers) -> None:
                    default=list(DEFAULT_TABLE_FRACTIONS),
                    help="fractions of each split's training cameras kept (per scene)")
     m.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the table subsampling")
-    m.add_argument("--ridge-alpha", type=arguments.positive_number, default=1e-3,
-                   help="regularisation of the ridge oracle")
-    _add_rbf(m)
+    arguments.add_ridge_argument(m)
+    arguments.add_rbf_arguments(m)
     m.add_argument("--out", required=True, type=Path, help="output directory")
     m.set_defaults(func=run_model_size_command)
 
@@ -209,11 +196,8 @@ def _paths_for(pattern: str | None, scenes: list[str]) -> dict:
 def _load(args):
     """(traces, recommended, settings per scene) of --traces."""
     from bvhtune.evaluate.measure import trace_settings
-    from bvhtune.evaluate.protocol import load_traces
 
-    if not args.traces.is_dir():
-        raise UserError(f"--traces {args.traces}: not a directory")
-    traces, recommended, paths = load_traces(args.traces)
+    traces, recommended, paths = _load_traces(args.traces)
     if getattr(args, "indicators", None) is not None:
         from bvhtune.cli.evaluate_commands import _restate
 
@@ -228,14 +212,24 @@ def _cached_measure(args, settings):
     scenes = sorted(settings)
     return CachedRenderMeasure(_paths_for(args.scene_path, scenes),
                                _paths_for(args.cameras_path, scenes), settings,
-                               args.cache if args.cache else args.traces / "cache",
+                               arguments.default_cache(args),
                                writer=args.writer)
 
 
 def _write_json(path: Path, document: dict) -> None:
-    from bvhtune.tune.store import write_json_atomic
+    from bvhtune.atomic import write_json_atomic
 
     write_json_atomic(path, document)
+
+
+def _write_tables(out: Path, names, tables) -> None:
+    """Write a study's tables (artifacts ``names``, checked by bvhtune.contracts) into
+    ``out`` and print the last one's path."""
+    from bvhtune.contracts import write_table
+
+    for name, table in zip(names, tables):
+        write_table(table, out / _file(name), name)
+    print(out / _file(names[len(tables) - 1]))
 
 
 def _say(message: str) -> None:
@@ -244,26 +238,24 @@ def _say(message: str) -> None:
 
 # -- the studies ----------------------------------------------------------------------------
 def run_frontier(args) -> int:
-    from bvhtune.evaluate.tables import EVALUATION_TABLES, read_table, write_table
+    from bvhtune.contracts import read_table
     from bvhtune.evaluate.tradeoff.frontier import frontier_rows, summarise_frontier
 
-    ev = args.evaluation
-    if not ev.is_dir():
-        raise UserError(f"--evaluation {ev}: not a directory")
-    tables = {name: read_table(ev / name, EVALUATION_TABLES[name])
-              for name in ("searches.csv", "recommended.csv", "predictions.csv")}
-    hybrid = read_table(args.hybrid_run) if args.hybrid_run is not None else None
-    frontier = frontier_rows(tables["searches.csv"], tables["recommended.csv"],
-                             tables["predictions.csv"], hybrid, caps=args.caps,
+    for path in args.evaluation:
+        if not path.exists():
+            raise UserError(f"--evaluation {path}: no such file or directory")
+    tables = _tables(args.evaluation, ("searches", "evaluation_recommended", "predictions"),
+                     "--evaluation")
+    hybrid = (read_table(args.hybrid_run, "hybrid_run") if args.hybrid_run is not None
+              else None)
+    frontier = frontier_rows(tables["searches"], tables["evaluation_recommended"],
+                             tables["predictions"], hybrid, caps=args.caps,
                              epsilons=args.epsilons)
-    write_table(frontier, args.out / FRONTIER_FILES[0])
-    write_table(summarise_frontier(frontier), args.out / FRONTIER_FILES[1])
-    print(args.out / FRONTIER_FILES[1])
+    _write_tables(args.out, FRONTIER_FILES, (frontier, summarise_frontier(frontier)))
     return 0
 
 
 def run_hybrid(args) -> int:
-    from bvhtune.evaluate.tables import write_table
     from bvhtune.evaluate.tradeoff.hybrid_run import run_hybrid_paths, summarise_hybrid_run
 
     traces, recommended, settings = _load(args)
@@ -273,55 +265,50 @@ def run_hybrid(args) -> int:
         result = run_hybrid_paths(traces, recommended, measure, objectives=args.objectives,
                                   scenes=args.scenes, epsilons=args.epsilons,
                                   predictors=args.predictors, starts=args.starts,
-                                  runs=args.runs, seed=args.seed, rbf_params=_rbf_params(args),
+                                  runs=args.runs, seed=args.seed, rbf_params=arguments.rbf_params(args),
                                   progress=_say)
     finally:
         measure.close()
-    write_table(result.table, args.out / HYBRID_FILES[0])
-    write_table(summarise_hybrid_run(result.table), args.out / HYBRID_FILES[1])
-    _write_json(args.out / HYBRID_FILES[2], {
-        "traces": str(args.traces), "scenes": args.scenes, "objectives": args.objectives,
+    _write_json(args.out / _file(HYBRID_FILES[2]), {
+        "traces": _traces_text(args.traces), "scenes": args.scenes, "objectives": args.objectives,
         "epsilons": sorted(set(args.epsilons) | {0.0}), "predictors": args.predictors,
-        "starts": args.starts, "runs": args.runs, "seed": args.seed, "rbf": _rbf_params(args),
+        "starts": args.starts, "runs": args.runs, "seed": args.seed, "rbf": arguments.rbf_params(args),
         "steps": result.n_steps, "measurements": result.n_measurements,
         "rendered": measure.n_rendered, "from_cache": measure.n_cached,
         "settings": {s: settings[s].to_dict() for s in sorted(settings)},
         "environment_before": environment_before, "environment_after": _environment(),
     })
-    print(args.out / HYBRID_FILES[1])
+    _write_tables(args.out, HYBRID_FILES, (result.table, summarise_hybrid_run(result.table)))
     return 0
 
 
 def run_model_size_command(args) -> int:
-    from bvhtune.evaluate.tables import EVALUATION_TABLES, read_table, write_table
+    from bvhtune.contracts import read_table
     from bvhtune.evaluate.tradeoff.model_size import run_model_size, summarise_model_size
 
     traces, recommended, settings = _load(args)
-    splits = read_table(args.splits, EVALUATION_TABLES["splits.csv"])
+    splits = read_table(args.splits, "splits")
     measure = _cached_measure(args, settings)
     environment_before = _environment()
     try:
         result = run_model_size(traces, recommended, splits, measure,
                                 objectives=args.objectives, rbf_features=args.features,
                                 table_fractions=args.table_fractions,
-                                rbf_params=_rbf_params(args), ridge_alpha=args.ridge_alpha,
+                                rbf_params=arguments.rbf_params(args), ridge_alpha=args.ridge_alpha,
                                 seed=args.seed, progress=_say)
     finally:
         measure.close()
-    write_table(result.models, args.out / MODEL_SIZE_FILES[0])
-    write_table(result.metrics, args.out / MODEL_SIZE_FILES[1])
-    write_table(summarise_model_size(result.models, result.metrics),
-                args.out / MODEL_SIZE_FILES[2])
-    _write_json(args.out / MODEL_SIZE_FILES[3], {
-        "traces": str(args.traces), "splits": str(args.splits), "features": args.features,
-        "table_fractions": args.table_fractions, "seed": args.seed, "rbf": _rbf_params(args),
+    _write_json(args.out / _file(MODEL_SIZE_FILES[3]), {
+        "traces": _traces_text(args.traces), "splits": str(args.splits), "features": args.features,
+        "table_fractions": args.table_fractions, "seed": args.seed, "rbf": arguments.rbf_params(args),
         "ridge_alpha": args.ridge_alpha, "reused_from_traces": result.n_reused,
         "measured": result.n_measured, "rendered": measure.n_rendered,
         "from_cache": measure.n_cached,
         "settings": {s: settings[s].to_dict() for s in sorted(settings)},
         "environment_before": environment_before, "environment_after": _environment(),
     })
-    print(args.out / MODEL_SIZE_FILES[2])
+    _write_tables(args.out, MODEL_SIZE_FILES, (
+        result.models, result.metrics, summarise_model_size(result.models, result.metrics)))
     return 0
 
 
@@ -361,7 +348,6 @@ class _SessionMeasure:
 
 
 def run_repeats(args) -> int:
-    from bvhtune.evaluate.tables import write_table
     from bvhtune.evaluate.tradeoff.repeats import (
         measure_repeats,
         repeat_stability,
@@ -380,12 +366,8 @@ def run_repeats(args) -> int:
                                       seed=args.seed, progress=_say)
     environment_after = _environment()
     stability, retest = repeat_stability(raw, candidates, args.repeats)
-    for name, table in zip(REPEATS_FILES[:5],
-                           (raw, candidates, stability, retest,
-                            summarise_repeats(stability, retest))):
-        write_table(table, args.out / name)
-    _write_json(args.out / REPEATS_FILES[5], {
-        "traces": str(args.traces), "scenes": args.scenes,
+    _write_json(args.out / _file(REPEATS_FILES[5]), {
+        "traces": _traces_text(args.traces), "scenes": args.scenes,
         "cameras_per_scene": args.cameras_per_scene, "top_k": args.top_k,
         "repeats": args.repeats, "trials": args.trials, "seed": args.seed,
         "measurements": int(raw.groupby(["scene", "camera", "trial", "config_key"]).ngroups),
@@ -393,15 +375,22 @@ def run_repeats(args) -> int:
         "settings": {s: settings[s].to_dict() for s in scenes},
         "environment_before": environment_before, "environment_after": environment_after,
     })
-    print(args.out / REPEATS_FILES[4])
+    _write_tables(args.out, REPEATS_FILES, (raw, candidates, stability, retest,
+                                            summarise_repeats(stability, retest)))
     return 0
+
+
+#: the summary table each figure draws (artifacts of bvhtune.contracts)
+_PLOT_TABLES = {"frontier": "frontier_summary", "hybrid-run": "hybrid_run_summary",
+                "model-size": "model_size_summary", "repeats": "repeats_summary"}
 
 
 def run_plot(args) -> int:
     from bvhtune.plots import tradeoffs
-    from bvhtune.plots.style import read_table, save_figure
+    from bvhtune.contracts import read_table
+    from bvhtune.plots.style import save_figure
 
-    table = read_table(args.table)
+    table = read_table(args.table, _PLOT_TABLES[args.figure])
     if args.figure == "frontier":
         fig = tradeoffs.draw_frontier(table, args.scenes)
     elif args.figure == "hybrid-run":

@@ -8,9 +8,10 @@ per camera and objective, ``camera``, ``default_value`` (the recommended configu
 value), ``best_value``, ``best_config`` and ``best_iteration``.  ``--objective`` may be
 given more than once; without it both paper objectives run (render and total time).
 
-``bvhtune collect-traces DIR`` consolidates the trace files below ``DIR`` into the tidy
-tables of docs/ARCHITECTURE.md: ``traces.csv`` (one row per iteration) and
-``recommended.csv`` (the recommended configuration per camera, ``iteration = -1``).
+``bvhtune collect-traces TRACE... --traces traces.csv --recommended recommended.csv``
+consolidates the trace files named (or those below a directory named) into the tidy tables
+of docs/ARCHITECTURE.md: ``traces.csv`` (one row per iteration) and ``recommended.csv``
+(the recommended configuration per camera, ``iteration = -1``).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import sys
 from pathlib import Path
 
 from bvhtune.cli import arguments
+from bvhtune.cli.main import UserError
 from bvhtune.tune.objectives import OBJECTIVES, PAPER_OBJECTIVES
 
 
@@ -48,14 +50,10 @@ def register(subparsers) -> None:
     tune.add_argument("--writer", default="tune",
                       help="name prefix of this run's cache segment (e.g. the workflow job)")
     group = tune.add_argument_group("measurement settings (part of the cache key)")
-    group.add_argument("--width", type=arguments.positive_int, default=128)
-    group.add_argument("--height", type=arguments.positive_int, default=128)
-    group.add_argument("--max-bounces", type=arguments.non_negative_int, default=3)
-    group.add_argument("--render-seed", type=arguments.non_negative_int, default=0, help="seed of the path tracer")
-    group.add_argument("--repeats", type=arguments.positive_int, default=1,
-                       help="measurements per configuration (medians are used)")
-    group.add_argument("--threads", type=arguments.positive_int, default=None)
-    group.add_argument("--detail", type=arguments.positive_number, default=None, help="scene level of detail")
+    arguments.add_measurement_arguments(group)
+    group.add_argument("--detail", type=arguments.detail, default=None,
+                       help="scene level of detail: a positive number or 'paper' (recorded as "
+                            "the number it stands for)")
     tune.add_argument("--remeasure-repeats", action="store_true",
                       help="render a new frame whenever a search repeats a configuration it "
                            "visited (as §5.2.1 does) instead of reusing its measurement")
@@ -66,12 +64,14 @@ def register(subparsers) -> None:
         "collect-traces",
         help="consolidate per-camera trace files into the tidy trace tables (CSV)",
     )
-    collect.add_argument("directory", type=Path, help="directory searched for trace files")
+    collect.add_argument("sources", nargs="+", type=Path, metavar="TRACE",
+                         help="trace files (camera_*.json), or a directory holding them")
     collect.add_argument("--traces", type=Path, default=None,
-                         help="output table of the iterations (default DIRECTORY/traces.csv)")
+                         help="output table of the iterations (default: DIRECTORY/traces.csv "
+                              "when one directory is given)")
     collect.add_argument("--recommended", type=Path, default=None,
                          help="output table of the recommended configuration per camera "
-                              "(default DIRECTORY/recommended.csv)")
+                              "(default: DIRECTORY/recommended.csv when one directory is given)")
     collect.add_argument("--json", action="store_true", help="print a summary as JSON")
     collect.set_defaults(func=run_collect)
 
@@ -81,12 +81,18 @@ def run_tune(args: argparse.Namespace) -> int:
     from bvhtune.tune.baseline import run_baseline
     from bvhtune.tune.store import MeasurementSettings
 
+    from bvhtune.scene.detail import resolve_detail
+
     check_image(args.width, args.height)
-    check_detail(args.scene, args.detail)
+    try:
+        detail = resolve_detail(args.scene, args.detail)
+    except (OSError, ValueError) as exc:
+        raise UserError(f"--detail: {exc}") from None
+    check_detail(args.scene, detail)
     settings = MeasurementSettings(
         width=args.width, height=args.height, max_bounces=args.max_bounces,
         render_seed=args.render_seed, frame=0, repeats=args.repeats, threads=args.threads,
-        detail=args.detail,
+        detail=detail,
     )
     result = run_baseline(
         args.scene, args.cameras, args.out,
@@ -117,9 +123,22 @@ def run_tune(args: argparse.Namespace) -> int:
 def run_collect(args: argparse.Namespace) -> int:
     from bvhtune.tune.baseline import collect_traces
 
-    traces_csv = args.traces or args.directory / "traces.csv"
-    recommended_csv = args.recommended or args.directory / "recommended.csv"
-    traces, recommended = collect_traces(args.directory, traces_csv, recommended_csv)
+    from bvhtune.contracts import artifact
+
+    def output(given, name):
+        if given is not None:
+            return given
+        if len(args.sources) == 1 and args.sources[0].is_dir():
+            return args.sources[0] / artifact(name).path
+        raise UserError(f"collect-traces: --{name.split('_')[0]} is needed when trace files "
+                        f"are named")
+
+    traces_csv = output(args.traces, "traces")
+    recommended_csv = output(args.recommended, "recommended_traces")
+    try:
+        traces, recommended = collect_traces(args.sources, traces_csv, recommended_csv)
+    except FileNotFoundError as exc:
+        raise UserError(f"collect-traces: {exc}") from None
     summary = {
         "traces": str(traces_csv), "recommended": str(recommended_csv),
         "rows": len(traces), "recommended_rows": len(recommended),

@@ -35,6 +35,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from bvhtune import contracts
 from bvhtune.bvh.config import PARAMETER_NAMES, BuildConfig
 from bvhtune.bvh.errors import EmbreeBuildError
 from bvhtune.predict.cost import query_time
@@ -60,8 +61,8 @@ __all__ = [
 #: the predictors the protocol evaluates (§4.1, §4.2)
 PREDICTORS = ("nearest", "rbf")
 
-#: what one measurement holds (build + one frame, §5.2.1)
-MEASUREMENT_COLUMNS = ("feasible", "build_s", "render_s", "node_visits", "triangle_tests", "rays")
+#: what one measurement holds (build + one frame, §5.2.1): bvhtune.contracts
+MEASUREMENT_COLUMNS = contracts.MEASUREMENT_COLUMNS
 
 #: validation states timed for the per-query time of the models table
 _TIMED_QUERIES = 20
@@ -72,8 +73,9 @@ _TIMED_QUERIES = 20
 Measure = Callable[[str, int, BuildConfig], Any]
 
 
-def load_traces(directory) -> tuple[pd.DataFrame, pd.DataFrame, list]:
-    """(traces, recommended, trace file paths) from the trace files below ``directory``.
+def load_traces(sources) -> tuple[pd.DataFrame, pd.DataFrame, list]:
+    """(traces, recommended, trace file paths) from trace files (or the trace files below
+    directories among ``sources``; :func:`bvhtune.tune.store.iter_trace_files`).
 
     Uses the tuning stage's readers (:func:`bvhtune.tune.baseline.trace_tables`), so a
     truncated or wrong-schema trace file is reported by name.
@@ -81,9 +83,7 @@ def load_traces(directory) -> tuple[pd.DataFrame, pd.DataFrame, list]:
     from bvhtune.tune.baseline import trace_tables
     from bvhtune.tune.store import iter_trace_files
 
-    paths = list(iter_trace_files(directory))
-    if not paths:
-        raise FileNotFoundError(f"no trace files (camera_*.json) below {directory}")
+    paths = iter_trace_files(sources)
     traces, recommended = trace_tables(paths)
     return traces, recommended, paths
 
@@ -110,8 +110,8 @@ def restate(traces: pd.DataFrame, indicators: pd.DataFrame,
     """
     from bvhtune.scene.indicators import BOUNDS_NAMES, INDICATOR_NAMES, normalise_indicators
 
-    _require_columns(indicators, ["scene", "camera", "camera_normalisation", *INDICATOR_NAMES,
-                                  *state_columns()], "the indicator table")
+    contracts.require(indicators, ["scene", "camera", "camera_normalisation", *INDICATOR_NAMES,
+                                   *state_columns()], "indicator")
     table = indicators.copy()
     table["scene"] = table["scene"].astype(str)
     table["camera"] = table["camera"].astype(int)
@@ -126,7 +126,7 @@ def restate(traces: pd.DataFrame, indicators: pd.DataFrame,
         camera_normalisation = written[0]
     else:
         if camera_normalisation == "scene":
-            _require_columns(table, BOUNDS_NAMES, "the indicator table (camera normalisation 'scene')")
+            contracts.require(table, BOUNDS_NAMES, "indicator (camera normalisation 'scene')")
         norm = normalise_indicators(table, camera_normalisation)
         for column in state_columns():
             table[column] = norm[column].to_numpy()
@@ -154,12 +154,6 @@ def restate(traces: pd.DataFrame, indicators: pd.DataFrame,
     return out, camera_normalisation
 
 
-def _require_columns(frame: pd.DataFrame, columns: Iterable[str], what: str) -> None:
-    missing = [c for c in columns if c not in frame.columns]
-    if missing:
-        raise ValueError(f"{what} lacks the column(s) {missing}")
-
-
 def objective_values(frame: pd.DataFrame, objective: str) -> np.ndarray:
     """The objective value of each row's measurement (NaN where infeasible).
 
@@ -171,7 +165,7 @@ def objective_values(frame: pd.DataFrame, objective: str) -> np.ndarray:
     except KeyError:
         raise ValueError(f"unknown objective {objective!r}; the objectives are {sorted(OBJECTIVES)}") \
             from None
-    _require_columns(frame, MEASUREMENT_COLUMNS, "the measurement table")
+    contracts.require(frame, MEASUREMENT_COLUMNS, "measurement")
     feasible = frame["feasible"].to_numpy(dtype=bool)
     out = np.full(len(frame), np.nan)
     for i, row in enumerate(frame.itertuples(index=False)):
@@ -186,7 +180,7 @@ def _configs_of(frame: pd.DataFrame) -> list[BuildConfig]:
     Rows with equal parameters share one object (searches repeat configurations, e.g. the
     converged best), which keeps this cheap on the paper's 112 000 trace rows.
     """
-    _require_columns(frame, PARAMETER_NAMES, "the trace table")
+    contracts.require(frame, PARAMETER_NAMES, "trace")
     memo: dict[tuple, BuildConfig] = {}
     out = []
     for values in frame.loc[:, list(PARAMETER_NAMES)].itertuples(index=False, name=None):
@@ -206,7 +200,7 @@ def make_splits(cameras: pd.DataFrame, n_splits: int = 15, train_fraction: float
     order, puts ``round(train_fraction * n)`` randomly chosen cameras into training and the
     rest into validation.  Returns ``split, split_seed, scene, camera, role``.
     """
-    _require_columns(cameras, ("scene", "camera"), "the camera table")
+    contracts.require(cameras, ("scene", "camera"), "camera")
     if isinstance(n_splits, bool) or not isinstance(n_splits, (int, np.integer)) or n_splits < 1:
         raise ValueError(f"splits must be a positive integer, got {n_splits!r}")
     if not (0.0 < float(train_fraction) < 1.0):
@@ -357,11 +351,11 @@ def run_protocol(traces: pd.DataFrame, recommended: pd.DataFrame, splits: pd.Dat
         for ``rbf`` the ridge oracle's arg-max agreement on the validation states.
     """
     states = state_columns()
-    _require_columns(traces, ["scene", "camera", "objective", "iteration", *PARAMETER_NAMES,
-                              *MEASUREMENT_COLUMNS, *states], "the trace table")
-    _require_columns(recommended, ["scene", "camera", *PARAMETER_NAMES, *MEASUREMENT_COLUMNS],
-                     "the recommended-configuration table")
-    _require_columns(splits, ["split", "split_seed", "scene", "camera", "role"], "the split table")
+    contracts.require(traces, ["scene", "camera", "objective", "iteration", *PARAMETER_NAMES,
+                               *MEASUREMENT_COLUMNS, *states], "trace")
+    contracts.require(recommended, ["scene", "camera", *PARAMETER_NAMES, *MEASUREMENT_COLUMNS],
+                      "recommended-configuration")
+    contracts.check_columns(splits, "splits", dtypes=False)
     if objectives is None:
         objectives = sorted(traces["objective"].unique())
     for objective in objectives:

@@ -44,7 +44,8 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from bvhtune.atomic import write_csv_atomic
+from bvhtune.contracts import columns as contract_columns
+from bvhtune.contracts import write_table
 from bvhtune.bvh.config import PARAMETER_NAMES, RECOMMENDED, BuildConfig
 from bvhtune.bvh.errors import EmbreeBuildError
 from bvhtune.tune.nelder_mead import NelderMeadTuner
@@ -61,7 +62,6 @@ from bvhtune.tune.store import (
 
 __all__ = [
     "DEFAULT_ITERATIONS",
-    "MEASUREMENT_COLUMNS",
     "camera_seed",
     "search_camera",
     "run_baseline",
@@ -75,9 +75,6 @@ __all__ = [
 #: §5.2.1: "the classic Nelder-Mead tuner for 80 iterations"
 DEFAULT_ITERATIONS = 80
 
-#: Measurement columns of the tidy trace table, after the parameters (ARCHITECTURE.md).
-MEASUREMENT_COLUMNS = ("feasible", "build_s", "render_s", "node_visits", "triangle_tests",
-                       "rays", "value", "best_value")
 
 Measure = Callable[[BuildConfig], Any]
 
@@ -478,11 +475,8 @@ def _camera_measure(session, camera, settings: MeasurementSettings) -> Measure:
 
 # -- tidy tables ---------------------------------------------------------------------------
 def trace_columns() -> list[str]:
-    """Columns of the tidy trace table (docs/ARCHITECTURE.md), in order."""
-    from bvhtune.scene.indicators import INDICATOR_NAMES
-
-    return (["scene", "camera", "objective", "iteration", *PARAMETER_NAMES, *MEASUREMENT_COLUMNS,
-             *INDICATOR_NAMES, *(f"norm_{n}" for n in INDICATOR_NAMES)])
+    """Columns of the tidy trace table (artifact ``traces`` of bvhtune.contracts), in order."""
+    return contract_columns("traces")
 
 
 def trace_tables(paths: Iterable[str | os.PathLike]) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -494,12 +488,13 @@ def trace_tables(paths: Iterable[str | os.PathLike]) -> tuple[pd.DataFrame, pd.D
     iterations) are pandas nullable integers.
     """
     columns = trace_columns()
+    indicator_columns = columns[columns.index("best_value") + 1:]
     iteration_rows: list[dict] = []
     recommended_rows: list[dict] = []
     for path in paths:
         trace = read_trace(path)
         indicators = trace["indicators"]
-        missing = [c for c in columns[-34:] if c not in indicators]
+        missing = [c for c in indicator_columns if c not in indicators]
         if missing:
             raise TraceFileError(f"{path}: indicators lack {', '.join(missing[:3])}"
                                  f"{' ...' if len(missing) > 3 else ''}")
@@ -523,20 +518,14 @@ def _frame(rows: list[dict], columns: list[str]) -> pd.DataFrame:
     return table.reset_index(drop=True)
 
 
-def _write_csv_atomic(table: pd.DataFrame, path: Path) -> Path:
-    return write_csv_atomic(table, path)
-
-
 def collect_traces(
-    directory: str | os.PathLike,
+    sources: str | os.PathLike | Iterable[str | os.PathLike],
     traces_csv: str | os.PathLike,
     recommended_csv: str | os.PathLike,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Consolidate every trace file below ``directory`` into the two tidy CSV tables."""
-    paths = list(iter_trace_files(directory))
-    if not paths:
-        raise FileNotFoundError(f"no trace files (camera_*.json) below {directory}")
-    traces, recommended = trace_tables(paths)
-    _write_csv_atomic(traces, Path(traces_csv))
-    _write_csv_atomic(recommended, Path(recommended_csv))
+    """Consolidate trace files (or those below directories among ``sources``) into the two
+    tidy CSV tables (artifacts ``traces`` and ``recommended_traces``)."""
+    traces, recommended = trace_tables(iter_trace_files(sources))
+    write_table(traces, Path(traces_csv), "traces")
+    write_table(recommended, Path(recommended_csv), "recommended_traces")
     return traces, recommended

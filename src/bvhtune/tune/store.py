@@ -498,6 +498,24 @@ def read_trace(path: str | os.PathLike) -> dict[str, Any]:
     return document
 
 
-def iter_trace_files(directory: str | os.PathLike) -> Iterable[Path]:
-    """All trace files (``camera_*.json``) below ``directory``, in sorted order."""
-    return sorted(Path(directory).rglob("camera_*.json"))
+def iter_trace_files(sources: str | os.PathLike | Iterable[str | os.PathLike]) -> list[Path]:
+    """The trace files of ``sources``: trace files as given, and every ``camera_*.json``
+    below a directory among them, sorted and without repeats.  The workflow passes the
+    files (so its DAG is the data flow); a directory is for use by hand.  Nothing found,
+    or a source that does not exist, is a :class:`FileNotFoundError` naming it."""
+    if isinstance(sources, (str, os.PathLike)):
+        sources = [sources]
+    found: set[Path] = set()
+    for source in map(Path, sources):
+        if source.is_dir():
+            below = list(source.rglob("camera_*.json"))
+            if not below:
+                raise FileNotFoundError(f"no trace files (camera_*.json) below {source}")
+            found.update(below)
+        elif source.is_file():
+            found.add(source)
+        else:
+            raise FileNotFoundError(f"trace file not found: {source}")
+    if not found:
+        raise FileNotFoundError("no trace files given")
+    return sorted(found)
