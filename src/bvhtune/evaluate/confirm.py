@@ -76,6 +76,7 @@ __all__ = [
     "confirmed_medians",
     "measurement_plan",
     "normalise_candidates",
+    "require_columns",
     "run_plan",
     "session_measure",
     "spread",
@@ -129,12 +130,17 @@ def _config_of(row: Mapping[str, Any]) -> BuildConfig:
     return canonicalise(BuildConfig.from_dict({n: row[n] for n in PARAMETER_NAMES}))
 
 
+def require_columns(frame: pd.DataFrame, columns, what: str) -> None:
+    """A ValueError naming ``what`` and the columns it lacks."""
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise ValueError(f"{what} lacks the column(s) {missing}")
+
+
 def normalise_candidates(candidates: pd.DataFrame) -> pd.DataFrame:
     """The candidates table checked (columns, objectives, no duplicate row), typed, sorted by
     scene, camera, objective, label and split, with each row's ``config_key``."""
-    missing = [c for c in CANDIDATE_COLUMNS if c not in candidates.columns]
-    if missing:
-        raise ValueError(f"the candidates table lacks the column(s) {missing}")
+    require_columns(candidates, CANDIDATE_COLUMNS, "the candidates table")
     out = candidates.loc[:, list(CANDIDATE_COLUMNS)].copy()
     out["scene"] = out["scene"].astype(str)
     out["camera"] = out["camera"].astype(int)
@@ -174,9 +180,7 @@ def candidates_from_evaluation(searches: pd.DataFrame, predictions: pd.DataFrame
     with the predictor's name.
     """
     needed = ["scene", "camera", "objective", "iteration", "feasible", "value", *PARAMETER_NAMES]
-    missing = [c for c in needed if c not in searches.columns]
-    if missing:
-        raise ValueError(f"the search table lacks the column(s) {missing}")
+    require_columns(searches, needed, "the search table")
     s = searches.copy()
     s["scene"] = s["scene"].astype(str)
     s["camera"] = s["camera"].astype(int)
@@ -195,9 +199,7 @@ def candidates_from_evaluation(searches: pd.DataFrame, predictions: pd.DataFrame
                          **{n: best[n] for n in PARAMETER_NAMES}})
     if predictions is not None and len(predictions):
         need = ["scene", "split", "camera", "objective", "predictor", *PARAMETER_NAMES]
-        missing = [c for c in need if c not in predictions.columns]
-        if missing:
-            raise ValueError(f"the prediction table lacks the column(s) {missing}")
+        require_columns(predictions, need, "the prediction table")
         p = predictions
         if objectives is not None:
             p = p[p["objective"].isin(list(objectives))]
@@ -313,9 +315,7 @@ def confirmed_medians(candidates: pd.DataFrame, raw: pd.DataFrame) -> pd.DataFra
     repeat: the renderer is deterministic) and ``shared_by``, the number of candidate rows
     measured by the same unit.  A candidate whose unit has no repeat is an error."""
     cand = normalise_candidates(candidates)
-    missing = [c for c in RAW_COLUMNS if c not in raw.columns]
-    if missing:
-        raise ValueError(f"the raw confirmation table lacks the column(s) {missing}")
+    require_columns(raw, RAW_COLUMNS, "the raw confirmation table")
     groups = {key: g for key, g in raw.groupby(["scene", "camera", "config_key"], sort=False)}
     shared = cand.groupby(["scene", "camera", "config_key"])["label"].transform("size")
     rows = []

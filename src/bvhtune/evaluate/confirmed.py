@@ -36,8 +36,9 @@ from bvhtune.evaluate.confirm import (
     NO_SPLIT,
     RECOMMENDED_LABEL,
     SEARCH_BEST_LABEL,
-    normalise_candidates,
     candidates_from_evaluation,
+    normalise_candidates,
+    require_columns,
 )
 from bvhtune.evaluate.metrics import (
     PREDICTORS,
@@ -78,9 +79,7 @@ def _lookup(medians: pd.DataFrame, searches: pd.DataFrame,
             predictions: pd.DataFrame | None) -> pd.DataFrame:
     """The medians of every candidate the metrics need, checked: one row per (scene, camera,
     objective, label, split) with ``confirmed_value``, ``feasible`` and the spreads."""
-    missing = [c for c in MEDIAN_COLUMNS if c not in medians.columns]
-    if missing:
-        raise ValueError(f"the confirmed medians table lacks the column(s) {missing}")
+    require_columns(medians, MEDIAN_COLUMNS, "the confirmed medians table")
     need = normalise_candidates(candidates_from_evaluation(searches, predictions))
     key = ["scene", "camera", "objective", "label", "split"]
     have = medians.copy()

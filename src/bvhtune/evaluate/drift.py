@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
+from bvhtune.evaluate.confirm import require_columns
 from bvhtune.tune.objectives import OBJECTIVES, objective_value
 
 __all__ = ["DRIFT_COLUMNS", "FLAG_COLUMNS", "DriftMonitor", "drift_probe", "drift_record",
@@ -146,9 +147,7 @@ def flag_drift(drift: pd.DataFrame, medians: pd.DataFrame, *, spread: str = "iqr
     for name, table, columns in (("drift", drift, DRIFT_COLUMNS),
                                  ("medians", medians, ("scene", "camera", "objective", "label",
                                                        "confirmed_value", f"confirmed_{spread}"))):
-        missing = [c for c in columns if c not in table.columns]
-        if missing:
-            raise ValueError(f"the {name} table lacks the column(s) {missing}")
+        require_columns(table, columns, f"the {name} table")
     m = medians[(medians["label"] == label) & medians["feasible"].astype(bool)].copy() \
         if "feasible" in medians.columns else medians[medians["label"] == label].copy()
     m["scene"] = m["scene"].astype(str)

@@ -50,6 +50,7 @@ from bvhtune.evaluate.confirm import (
     confirm,
     confirmed_medians,
     normalise_candidates,
+    require_columns,
 )
 from bvhtune.evaluate.tradeoff.common import check_positive_ints
 from bvhtune.evaluate.tradeoff.repeats import top_configurations
@@ -71,9 +72,7 @@ AGREEMENT_COLUMNS = ("scene", "camera", "objective", "size_a", "size_b", "config
 
 
 def _available_rounds(raw: pd.DataFrame) -> int:
-    missing = [c for c in RAW_COLUMNS if c not in raw.columns]
-    if missing:
-        raise ValueError(f"the raw confirmation table lacks the column(s) {missing}")
+    require_columns(raw, RAW_COLUMNS, "the raw confirmation table")
     return int(raw["round"].max()) + 1 if len(raw) else 0
 
 
@@ -142,9 +141,7 @@ def headline_widths(raw: pd.DataFrame, candidates: pd.DataFrame,
     parts = []
     for r in repeats:
         table = headline(confirmed_medians(candidates, prefix_rounds(raw, r))).copy()
-        for c in ("low", "high"):
-            if c not in table.columns:
-                raise ValueError(f"the headline function's table lacks the column {c!r}")
+        require_columns(table, ("low", "high"), "the headline function's table")
         table.insert(0, "repeats", r)
         table["width"] = table["high"] - table["low"]
         parts.append(table)
