@@ -231,3 +231,43 @@ def test_paper_verdicts():
     assert not paper_verdict(np.nan, np.nan, np.nan, 1.0)["outside"]
     with pytest.raises(ValueError, match="bound"):
         paper_verdict(1, 1, 1, 1, bound="~")
+
+
+def test_headline_verdicts_map_the_paper_numbers_to_intervals():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from bvhtune.plots.intervals import draw_interval, headline_verdicts, interval_text
+
+    rng = np.random.default_rng(12)
+    m = _metrics(rng, scenes=2)
+    m["scene"] = m["scene"].map({"s0": "sponza", "s1": "car"})
+    m2 = m.assign(objective="total_time")
+    metrics = pd.concat([m, m2], ignore_index=True)
+    piv = predictor_intervals(metrics, n_resamples=100)
+    s = _speedups(rng, scenes=2)
+    s["scene"] = s["scene"].map({"s0": "sponza", "s1": "car"})
+    civ = converged_intervals(s, n_resamples=100)
+    v = headline_verdicts(piv, civ)
+    keys = set(v["key"])
+    assert keys == {"converged_median_speedup", "geomean_speedup_over_search",
+                    "geomean_roofline_fraction", "best_overhead_reduction", "mean_break_even"}
+    fig4 = v[v["key"] == "converged_median_speedup"]
+    assert set(fig4["scene"]) == {"sponza", "car"} and set(fig4["paper"]) == {"1.11", "1.02–1.04"}
+    # the paper's scene for the overhead reduction is used when the run has it, else our best
+    red = v[v["key"] == "best_overhead_reduction"].set_index(["objective", "predictor"])
+    assert red.loc[("render_time", "nearest"), "scene"] == "sponza"
+    gallery = piv[(piv["statistic"] == "geomean_overhead_reduction") & (piv["scene"] != "all")
+                  & (piv["objective"] == "render_time") & (piv["predictor"] == "rbf")]
+    assert red.loc[("render_time", "rbf"), "scene"] == gallery.loc[gallery["estimate"].idxmax(), "scene"]
+    for r in v.to_dict("records"):
+        assert r["mark"] == (OUTSIDE_MARK if r["outside"] else "")
+        assert r["sentence"].endswith("within its interval (paper: " + r["paper"] + ").") or \
+            f"the paper's {r['paper']}." in r["sentence"]
+    assert interval_text(1.05, 1.02, 1.08) == "1.05 [1.02–1.08]"
+    assert interval_text(0.951, 0.93, 0.972, percent=True) == "95.1% [93.0%–97.2%]"
+    fig, ax = plt.subplots()
+    bars = draw_interval(ax, [0, 1], [1.0, 2.0], [0.9, 1.5], [1.2, 2.5])
+    assert np.allclose(bars.lines[0].get_ydata(), [1.0, 2.0])
+    plt.close(fig)

@@ -37,7 +37,7 @@ as the large one, ≈ 0 = the rankings are unrelated.
 from __future__ import annotations
 
 import itertools
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 import pandas as pd
