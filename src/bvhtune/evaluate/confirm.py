@@ -56,6 +56,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from bvhtune import contracts
 from bvhtune.bvh.config import PARAMETER_NAMES, RECOMMENDED, BuildConfig
 from bvhtune.bvh.errors import EmbreeBuildError
 from bvhtune.tune.objectives import OBJECTIVES, objective_value
@@ -76,7 +77,6 @@ __all__ = [
     "confirmed_medians",
     "measurement_plan",
     "normalise_candidates",
-    "require_columns",
     "run_plan",
     "session_measure",
     "spread",
@@ -130,17 +130,10 @@ def _config_of(row: Mapping[str, Any]) -> BuildConfig:
     return canonicalise(BuildConfig.from_dict({n: row[n] for n in PARAMETER_NAMES}))
 
 
-def require_columns(frame: pd.DataFrame, columns, what: str) -> None:
-    """A ValueError naming ``what`` and the columns it lacks."""
-    missing = [c for c in columns if c not in frame.columns]
-    if missing:
-        raise ValueError(f"{what} lacks the column(s) {missing}")
-
-
 def normalise_candidates(candidates: pd.DataFrame) -> pd.DataFrame:
     """The candidates table checked (columns, objectives, no duplicate row), typed, sorted by
     scene, camera, objective, label and split, with each row's ``config_key``."""
-    require_columns(candidates, CANDIDATE_COLUMNS, "the candidates table")
+    contracts.require(candidates, CANDIDATE_COLUMNS, "candidates")
     out = candidates.loc[:, list(CANDIDATE_COLUMNS)].copy()
     out["scene"] = out["scene"].astype(str)
     out["camera"] = out["camera"].astype(int)
@@ -180,7 +173,7 @@ def candidates_from_evaluation(searches: pd.DataFrame, predictions: pd.DataFrame
     with the predictor's name.
     """
     needed = ["scene", "camera", "objective", "iteration", "feasible", "value", *PARAMETER_NAMES]
-    require_columns(searches, needed, "the search table")
+    contracts.require(searches, needed, "search")
     s = searches.copy()
     s["scene"] = s["scene"].astype(str)
     s["camera"] = s["camera"].astype(int)
@@ -199,7 +192,7 @@ def candidates_from_evaluation(searches: pd.DataFrame, predictions: pd.DataFrame
                          **{n: best[n] for n in PARAMETER_NAMES}})
     if predictions is not None and len(predictions):
         need = ["scene", "split", "camera", "objective", "predictor", *PARAMETER_NAMES]
-        require_columns(predictions, need, "the prediction table")
+        contracts.require(predictions, need, "prediction")
         p = predictions
         if objectives is not None:
             p = p[p["objective"].isin(list(objectives))]
@@ -315,7 +308,7 @@ def confirmed_medians(candidates: pd.DataFrame, raw: pd.DataFrame) -> pd.DataFra
     repeat: the renderer is deterministic) and ``shared_by``, the number of candidate rows
     measured by the same unit.  A candidate whose unit has no repeat is an error."""
     cand = normalise_candidates(candidates)
-    require_columns(raw, RAW_COLUMNS, "the raw confirmation table")
+    contracts.require(raw, RAW_COLUMNS, "raw confirmation")
     groups = {key: g for key, g in raw.groupby(["scene", "camera", "config_key"], sort=False)}
     shared = cand.groupby(["scene", "camera", "config_key"])["label"].transform("size")
     rows = []

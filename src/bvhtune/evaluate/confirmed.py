@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from bvhtune import contracts
 from bvhtune.evaluate.confirm import (
     MEDIAN_COLUMNS,
     NO_SPLIT,
@@ -38,7 +39,6 @@ from bvhtune.evaluate.confirm import (
     SEARCH_BEST_LABEL,
     candidates_from_evaluation,
     normalise_candidates,
-    require_columns,
 )
 from bvhtune.evaluate.metrics import (
     PREDICTORS,
@@ -79,7 +79,7 @@ def _lookup(medians: pd.DataFrame, searches: pd.DataFrame,
             predictions: pd.DataFrame | None) -> pd.DataFrame:
     """The medians of every candidate the metrics need, checked: one row per (scene, camera,
     objective, label, split) with ``confirmed_value``, ``feasible`` and the spreads."""
-    require_columns(medians, MEDIAN_COLUMNS, "the confirmed medians table")
+    contracts.require(medians, MEDIAN_COLUMNS, "confirmed medians")
     need = normalise_candidates(candidates_from_evaluation(searches, predictions))
     key = ["scene", "camera", "objective", "label", "split"]
     have = medians.copy()

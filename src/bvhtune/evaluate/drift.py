@@ -31,8 +31,8 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
+from bvhtune import contracts
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
-from bvhtune.evaluate.confirm import require_columns
 from bvhtune.tune.objectives import OBJECTIVES, objective_value
 
 __all__ = ["DRIFT_COLUMNS", "FLAG_COLUMNS", "DriftMonitor", "drift_probe", "drift_record",
@@ -147,7 +147,7 @@ def flag_drift(drift: pd.DataFrame, medians: pd.DataFrame, *, spread: str = "iqr
     for name, table, columns in (("drift", drift, DRIFT_COLUMNS),
                                  ("medians", medians, ("scene", "camera", "objective", "label",
                                                        "confirmed_value", f"confirmed_{spread}"))):
-        require_columns(table, columns, f"the {name} table")
+        contracts.require(table, columns, name)
     m = medians[(medians["label"] == label) & medians["feasible"].astype(bool)].copy() \
         if "feasible" in medians.columns else medians[medians["label"] == label].copy()
     m["scene"] = m["scene"].astype(str)

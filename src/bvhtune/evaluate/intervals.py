@@ -48,6 +48,8 @@ from typing import Callable, Sequence
 import numpy as np
 import pandas as pd
 
+from bvhtune import contracts
+
 __all__ = [
     "CONVERGED_STATISTICS",
     "DEFAULT_RESAMPLES",
@@ -264,9 +266,7 @@ def predictor_intervals(metrics: pd.DataFrame, *, n_resamples: int = DEFAULT_RES
                                                  "search_overhead", "predictor_overhead",
                                                  "break_even", "break_even_class")}
     need = ["scene", "split", "camera", "predictor", "objective", *cols.values()]
-    missing = [c for c in need if c not in metrics.columns]
-    if missing:
-        raise ValueError(f"the predictor-metrics table lacks the column(s) {missing}")
+    contracts.require(metrics, need, "predictor-metrics")
     m = metrics.copy()
     m["scene"] = m["scene"].astype(str)
     resampler = Resampler(m, m["split"].unique() if resample_splits else None,
@@ -304,9 +304,7 @@ def converged_intervals(speedups: pd.DataFrame, *, n_resamples: int = DEFAULT_RE
     column (``speedup_single`` for the single-measurement values of a confirmed table).
     ``predictor`` is empty."""
     confidence = _check_confidence(confidence)
-    missing = [c for c in ("scene", "camera", "objective", column) if c not in speedups.columns]
-    if missing:
-        raise ValueError(f"the converged-speedups table lacks the column(s) {missing}")
+    contracts.require(speedups, ["scene", "camera", "objective", column], "converged-speedups")
     s = speedups.copy()
     s["scene"] = s["scene"].astype(str)
     resampler = Resampler(s, None, n_resamples=n_resamples, random_state=random_state)

@@ -43,6 +43,7 @@ import numpy as np
 import pandas as pd
 from scipy.stats import kendalltau
 
+from bvhtune import contracts
 from bvhtune.bvh.config import PARAMETER_NAMES
 from bvhtune.evaluate.confirm import (
     NO_SPLIT,
@@ -50,7 +51,6 @@ from bvhtune.evaluate.confirm import (
     confirm,
     confirmed_medians,
     normalise_candidates,
-    require_columns,
 )
 from bvhtune.evaluate.tradeoff.common import check_positive_ints
 from bvhtune.evaluate.tradeoff.repeats import top_configurations
@@ -72,7 +72,7 @@ AGREEMENT_COLUMNS = ("scene", "camera", "objective", "size_a", "size_b", "config
 
 
 def _available_rounds(raw: pd.DataFrame) -> int:
-    require_columns(raw, RAW_COLUMNS, "the raw confirmation table")
+    contracts.require(raw, RAW_COLUMNS, "raw confirmation")
     return int(raw["round"].max()) + 1 if len(raw) else 0
 
 
@@ -141,7 +141,7 @@ def headline_widths(raw: pd.DataFrame, candidates: pd.DataFrame,
     parts = []
     for r in repeats:
         table = headline(confirmed_medians(candidates, prefix_rounds(raw, r))).copy()
-        require_columns(table, ("low", "high"), "the headline function's table")
+        contracts.require(table, ("low", "high"), "headline function's")
         table.insert(0, "repeats", r)
         table["width"] = table["high"] - table["low"]
         parts.append(table)
