@@ -342,3 +342,15 @@ def test_frame_size_agreement_ranks_render_cost(run):
     with pytest.raises(ValueError, match="two frame sizes"):
         frame_size_agreement(run.traces, [run.session], run.cameras, [0],
                              objectives=["render_cost"])
+
+
+def test_two_confirmations_of_render_cost_agree_on_every_deterministic_column(run):
+    cost = run.candidates[run.candidates["objective"] == "render_cost"]
+    a = confirm(run.session, run.cameras, cost, repeats=2, seed=5, warmup=0)
+    b = confirm(run.session, run.cameras, cost, repeats=2, seed=5)
+    pd.testing.assert_frame_equal(a.plan, b.plan)
+    timing = ["build_s", "render_s"]
+    pd.testing.assert_frame_equal(a.raw.drop(columns=timing), b.raw.drop(columns=timing))
+    pd.testing.assert_frame_equal(a.medians.drop(columns=timing), b.medians.drop(columns=timing))
+    with pytest.raises(ValueError, match="warmup"):
+        confirm(run.session, run.cameras, cost, repeats=1, warmup=-1)

@@ -271,3 +271,22 @@ def test_headline_verdicts_map_the_paper_numbers_to_intervals():
     bars = draw_interval(ax, [0, 1], [1.0, 2.0], [0.9, 1.5], [1.2, 2.5])
     assert np.allclose(bars.lines[0].get_ydata(), [1.0, 2.0])
     plt.close(fig)
+
+
+def test_interval_overlap_of_two_runs():
+    from bvhtune.evaluate.intervals import interval_overlap
+    from bvhtune.plots.intervals import headline_verdicts, verdict_markdown
+
+    a = predictor_intervals(_metrics(np.random.default_rng(20)), n_resamples=200)
+    b = predictor_intervals(_metrics(np.random.default_rng(20)), n_resamples=200, random_state=1)
+    same = interval_overlap(a, b)
+    assert len(same) == len(a) and same["overlap"][np.isfinite(same["low_a"])].all()
+    shifted = a.copy()
+    shifted[["estimate", "low", "high"]] = shifted[["estimate", "low", "high"]] * 10
+    apart = interval_overlap(a, shifted)
+    finite = apart[apart["statistic"].isin(["geomean_speedup_over_search",
+                                            "geomean_roofline_fraction"])]
+    assert not finite["overlap"].any() and np.allclose(finite["estimate_ratio"], 10)
+    civ = converged_intervals(_speedups(np.random.default_rng(3)), n_resamples=50)
+    text = verdict_markdown(headline_verdicts(a, civ))
+    assert text.startswith("- ") and "§5.2.2" in text

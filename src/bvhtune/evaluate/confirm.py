@@ -367,14 +367,21 @@ def session_measure(sessions: Mapping[str, Any], cameras: Mapping[str, Sequence[
 
 
 def confirm(session, cameras: Sequence[Any], candidates: pd.DataFrame, *,
-            repeats: int = DEFAULT_REPEATS, seed: int = 0, frame: int = 0,
+            repeats: int = DEFAULT_REPEATS, seed: int = 0, frame: int = 0, warmup: int = 1,
             progress: Callable[[str], None] | None = None) -> ConfirmationResult:
     """Confirm the candidates of one scene with one ``RenderSession`` (module docstring).
 
     ``cameras``: the scene's camera table (``read_cameras``), indexed by the candidates'
-    ``camera``; ``session.scene.name`` must be the candidates' scene.  ``repeats = 0``
-    measures nothing (``session`` may then be None) and returns empty tables.
+    ``camera``; ``session.scene.name`` must be the candidates' scene.  ``warmup``
+    measurements of the plan's first entry are taken first and discarded (the session's
+    constructor compiles the kernels; this also brings the scene's arrays and the
+    allocator into the state of the measurements that follow, so the first planned repeat
+    is not the only cold one; a job that starts with a drift probe may pass 0).
+    ``repeats = 0`` measures nothing (``session`` may then be None) and returns empty
+    tables.
     """
+    if isinstance(warmup, bool) or not isinstance(warmup, (int, np.integer)) or warmup < 0:
+        raise ValueError(f"warmup must be an integer >= 0, got {warmup!r}")
     repeats = _check_repeats(repeats)
     cand = normalise_candidates(candidates)
     if repeats == 0:
@@ -388,7 +395,14 @@ def confirm(session, cameras: Sequence[Any], candidates: pd.DataFrame, *,
         raise ValueError(f"the candidates name scene(s) {scenes}; the render session renders "
                          f"{name!r}")
     plan = measurement_plan(cand, repeats, seed)
-    raw, seconds = run_plan(plan, session_measure({name: session}, {name: cameras}, frame),
-                            progress)
+    measure = session_measure({name: session}, {name: cameras}, frame)
+    if len(plan) and warmup:
+        first = plan.iloc[:1].to_dict("records")[0]   # Python scalars, as BuildConfig wants
+        for _ in range(int(warmup)):
+            try:
+                measure(first["scene"], int(first["camera"]), _config_of(first))
+            except EmbreeBuildError:
+                break  # run_plan records it
+    raw, seconds = run_plan(plan, measure, progress)
     return ConfirmationResult(plan=plan, raw=raw, medians=confirmed_medians(cand, raw),
                               measure_s=seconds)

@@ -58,6 +58,7 @@ __all__ = [
     "PREDICTOR_STATISTICS",
     "Resampler",
     "converged_intervals",
+    "interval_overlap",
     "paper_verdict",
     "percentile_interval",
     "predictor_intervals",
@@ -318,6 +319,23 @@ def converged_intervals(speedups: pd.DataFrame, *, n_resamples: int = DEFAULT_RE
             rows.append(_row(objective, "", scene, statistic, function(x, ones)[0],
                              function(x, w), len(g), confidence, resampler))
     return pd.DataFrame(rows, columns=list(INTERVAL_COLUMNS))
+
+
+def interval_overlap(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
+    """Two runs' interval tables side by side (``_a``, ``_b``) per objective, predictor,
+    scene and statistic, with ``overlap`` (the intervals share a point; the issue's target
+    for two runs of one profile) and ``estimate_ratio`` (b / a).  A row in one table only
+    has ``overlap`` False."""
+    key = ["objective", "predictor", "scene", "statistic"]
+    for name, t in (("first", a), ("second", b)):
+        contracts.require(t, [*key, "estimate", "low", "high"], f"{name} interval")
+    out = a.loc[:, [*key, "estimate", "low", "high"]].merge(
+        b.loc[:, [*key, "estimate", "low", "high"]], on=key, how="outer",
+        suffixes=("_a", "_b"), validate="one_to_one")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out["overlap"] = (out["low_a"] <= out["high_b"]) & (out["low_b"] <= out["high_a"])
+        out["estimate_ratio"] = out["estimate_b"] / out["estimate_a"]
+    return out.sort_values(key, kind="mergesort").reset_index(drop=True)
 
 
 # -- the verdict ----------------------------------------------------------------------------

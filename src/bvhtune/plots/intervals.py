@@ -29,7 +29,8 @@ import pandas as pd
 from bvhtune.evaluate.intervals import paper_verdict
 from bvhtune.plots.paper import PAPER_NUMBERS, PaperNumber
 
-__all__ = ["VERDICT_COLUMNS", "draw_interval", "headline_verdicts", "interval_text"]
+__all__ = ["VERDICT_COLUMNS", "draw_interval", "headline_verdicts", "interval_text",
+           "verdict_markdown"]
 
 VERDICT_COLUMNS = ("key", "section", "objective", "predictor", "scene", "statistic", "paper",
                    "estimate", "low", "high", "outside", "direction", "mark", "sentence")
@@ -132,3 +133,13 @@ def draw_interval(ax, x, estimate, low, high, *, color="black", label=None, **kw
     err = np.vstack([np.atleast_1d(estimate - low), np.atleast_1d(high - estimate)])
     return ax.errorbar(np.atleast_1d(x), np.atleast_1d(estimate), yerr=err, fmt="o",
                        color=color, capsize=3, label=label, **kwargs)
+
+
+def verdict_markdown(verdicts: pd.DataFrame) -> str:
+    """The verdicts as a markdown list, one sentence per headline number, the numbers whose
+    interval leaves out the paper's value marked (:data:`~bvhtune.evaluate.intervals.
+    OUTSIDE_MARK`) at the start."""
+    lines = []
+    for r in verdicts.to_dict("records"):
+        lines.append(f"- {r['mark'] + ' ' if r['mark'] else ''}{r['sentence']} ({r['section']})")
+    return "\n".join(lines)
