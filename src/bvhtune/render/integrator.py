@@ -35,6 +35,12 @@ fixed order afterwards, so image and counters do not depend on the thread count.
 traversal breaks ties by triangle id, so the image does not depend on the BVH either
 (``robust`` changes hit distances in the last bits; see the tests).
 
+Textures (issue 17): a material with a colour map takes its albedo at each hit from the map,
+at the hit's interpolated texture coordinates (:func:`~bvhtune.render.textures.texture_rgb`);
+cut-outs are the traversal's (``alpha``: an :func:`~bvhtune.bvh.traverse.alpha_view` or
+None, in which case the kernels are compiled without the alpha test).  Every tile has five
+counters: node visits, triangle tests, alpha tests, skipped (cut-away) hits, rays.
+
 Ray offsets: a new ray starts at the hit point moved along the geometric normal by
 ``RAY_OFFSET * (max|p| + scene diagonal)`` to the side it leaves on, so it cannot re-hit
 its own triangle; ``tmin`` is 0.  Shadow rays stop ``2 x offset`` short of the light point.
@@ -48,11 +54,13 @@ import time
 import numpy as np
 from numba import njit, prange
 
-from bvhtune.bvh.traverse import bvh_view, ray_any_hit_view, ray_closest_hit_view
+from bvhtune.bvh.traverse import (COUNTER_ALPHA_SKIPPED, COUNTER_ALPHA_TESTS, alpha_view,
+                                   bvh_view, ray_any_hit_masked_view, ray_closest_hit_masked_view)
 
 from .camera import primary_ray
 from .lights import environment_radiance, sample_area_light
 from .materials import DIELECTRIC, EMISSIVE, bsdf_eval, bsdf_sample, is_delta, shading_frame
+from .textures import pack_textures, texture_rgb
 from .sampling import (
     DIM_BSDF_LOBE,
     DIM_BSDF_U,
@@ -69,7 +77,8 @@ from .sampling import (
 )
 
 __all__ = ["MODE_MIS", "MODE_LIGHT", "MODE_BSDF", "MODES", "RAY_OFFSET", "TILE_SIZE",
-           "COUNTER_NODE_VISITS", "COUNTER_TRIANGLE_TESTS", "COUNTER_RAYS", "render_frame",
+           "COUNTER_NODE_VISITS", "COUNTER_TRIANGLE_TESTS", "COUNTER_ALPHA_TESTS",
+           "COUNTER_ALPHA_SKIPPED", "COUNTER_RAYS", "render_frame",
            "rays_per_path", "tile_count"]
 
 MODE_MIS = 0
@@ -85,12 +94,18 @@ TILE_SIZE = 16
 
 COUNTER_NODE_VISITS = 0      # filled by the traversal kernels (docs/ARCHITECTURE.md)
 COUNTER_TRIANGLE_TESTS = 1
-COUNTER_RAYS = 2             # rays cast: camera, bounce and shadow rays
-N_COUNTERS = 3
+# 2 and 3: alpha tests and skipped hits, filled by the masked traversal kernels
+COUNTER_RAYS = 4             # rays cast: camera, bounce and shadow rays
+N_COUNTERS = 5
 
 # kinds of recorded rays (benchmark: the same rays are given to Embree)
 RAY_CLOSEST = 0
 RAY_SHADOW = 1
+
+
+#: stand-ins of untextured scenes (same types as real ones: one compiled kernel)
+_NO_TEXTURES = pack_textures([])[0]
+_NO_UVS = np.zeros((1, 2), np.float32)
 
 
 def rays_per_path(max_bounces: int) -> int:
@@ -117,11 +132,14 @@ def _record(record, rec_rays, rec_kind, slot, kind, ox, oy, oz, dx, dy, dz, tmin
 
 
 @njit(cache=True)
-def _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz, dx, dy, dz, max_bounces,
-                mode, scene_scale, counters, record, rec_rays, rec_kind, rec_base):
+def _trace_path(bvh, view, alpha, mats, tex, uvs, lights, tri_material, key, ox, oy, oz, dx, dy,
+                dz, max_bounces, mode, scene_scale, counters, record, rec_rays, rec_kind,
+                rec_base):
     """Radiance (r, g, b) arriving at the camera along one camera ray (see module docstring).
 
-    ``view`` is ``bvh_view(bvh)``, taken once per tile: the traversal reads the BVH through it.
+    ``view`` is ``bvh_view(bvh)`` and ``alpha`` the cut-outs' ``alpha_view`` (or None), taken
+    once per tile: the traversal reads the BVH through them.  ``tex`` is the scene's
+    TextureTable, ``uvs`` its texture coordinates per vertex.
     """
     verts = bvh.vertices
     tris = bvh.triangles
@@ -136,8 +154,8 @@ def _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz, dx, dy, 
         _record(record, rec_rays, rec_kind, slot, RAY_CLOSEST, ox, oy, oz, dx, dy, dz,
                 0.0, np.inf)
         slot += 1
-        t, prim, _u, _v = ray_closest_hit_view(view, ox, oy, oz, dx, dy, dz, 0.0, np.inf,
-                                               counters)
+        t, prim, hu, hv = ray_closest_hit_masked_view(view, alpha, ox, oy, oz, dx, dy, dz, 0.0,
+                                                      np.inf, counters)
         if prim < 0:
             er, eg, eb = environment_radiance(lights, dy)
             lr += tr * er
@@ -161,6 +179,16 @@ def _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz, dx, dy, 
         gx, gy, gz = gx / glen, gy / glen, gz / glen
         m = tri_material[prim]
         kind = mats.kind[m]
+        ti = mats.texture[m]
+        if ti >= 0:
+            # the colour map at the hit's texture coordinates (barycentric interpolation)
+            w = 1.0 - hu - hv
+            ia, ib, ic = tris[prim, 0], tris[prim, 1], tris[prim, 2]
+            ar, ag, ab = texture_rgb(
+                tex, ti, w * uvs[ia, 0] + hu * uvs[ib, 0] + hv * uvs[ic, 0],
+                w * uvs[ia, 1] + hu * uvs[ib, 1] + hv * uvs[ic, 1])
+        else:
+            ar, ag, ab = mats.albedo[m, 0], mats.albedo[m, 1], mats.albedo[m, 2]
         cos_front = -(dx * gx + dy * gy + dz * gz)     # > 0: the ray hit the front face
         if kind == EMISSIVE and cos_front > 0.0:
             weight = 1.0
@@ -204,7 +232,8 @@ def _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz, dx, dy, 
                 if cos_light > 0.0 and cos_surf > 0.0:
                     wix = wx * sx + wy * sy + wz * sz
                     wiy = wx * qx + wy * qy + wz * qz
-                    fr, fg, fb, pdf_bsdf = bsdf_eval(mats, m, wox, woy, woz, wix, wiy, cos_surf)
+                    fr, fg, fb, pdf_bsdf = bsdf_eval(mats, m, ar, ag, ab, wox, woy, woz, wix,
+                                                     wiy, cos_surf)
                     if fr + fg + fb > 0.0:
                         sox = px + nx * offset
                         soy = py + ny * offset
@@ -214,8 +243,8 @@ def _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz, dx, dy, 
                         _record(record, rec_rays, rec_kind, slot, RAY_SHADOW, sox, soy, soz,
                                 wx, wy, wz, 0.0, tmax)
                         slot += 1
-                        if not ray_any_hit_view(view, sox, soy, soz, wx, wy, wz, 0.0, tmax,
-                                                counters):
+                        if not ray_any_hit_masked_view(view, alpha, sox, soy, soz, wx, wy, wz,
+                                                       0.0, tmax, counters):
                             pdf_light = pdf_area * dist2 / cos_light
                             weight = 1.0
                             if mode == MODE_MIS:
@@ -228,7 +257,7 @@ def _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz, dx, dy, 
 
         # BSDF sampling: the next path ray
         wix, wiy, wiz, wr, wg, wb, pdf, delta, ok = bsdf_sample(
-            mats, m, wox, woy, woz,
+            mats, m, ar, ag, ab, wox, woy, woz,
             sample_uniform(key, dimension(bounce, DIM_BSDF_LOBE)),
             sample_uniform(key, dimension(bounce, DIM_BSDF_U)),
             sample_uniform(key, dimension(bounce, DIM_BSDF_V)))
@@ -252,9 +281,9 @@ def _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz, dx, dy, 
 
 
 @njit(cache=True, parallel=True)
-def _render_tiles(bvh, mats, lights, tri_material, cam, width, height, tile_size, seed, frame,
-                  max_bounces, mode, scene_scale, image, tile_counters, record, rec_rays,
-                  rec_kind):
+def _render_tiles(bvh, alpha_mask, mats, tex, uvs, lights, tri_material, cam, width, height,
+                  tile_size, seed, frame, max_bounces, mode, scene_scale, image, tile_counters,
+                  record, rec_rays, rec_kind):
     tiles_x = (width + tile_size - 1) // tile_size
     n_tiles = tile_counters.shape[0]
     # Visit tiles in a scattered order so that each thread's contiguous share of the
@@ -265,6 +294,7 @@ def _render_tiles(bvh, mats, lights, tri_material, cam, width, height, tile_size
         tile = (i * stride) % n_tiles
         counters = tile_counters[tile]
         view = bvh_view(bvh)
+        alpha = alpha_view(alpha_mask)
         x0 = (tile % tiles_x) * tile_size
         y0 = (tile // tiles_x) * tile_size
         for py in range(y0, min(y0 + tile_size, height)):
@@ -274,9 +304,10 @@ def _render_tiles(bvh, mats, lights, tri_material, cam, width, height, tile_size
                 ox, oy, oz, dx, dy, dz = primary_ray(
                     cam, width, height, px, py,
                     sample_uniform(key, DIM_PIXEL_X), sample_uniform(key, DIM_PIXEL_Y))
-                r, g, b = _trace_path(bvh, view, mats, lights, tri_material, key, ox, oy, oz,
-                                      dx, dy, dz, max_bounces, mode, scene_scale, counters,
-                                      record, rec_rays, rec_kind, pixel * per_path)
+                r, g, b = _trace_path(bvh, view, alpha, mats, tex, uvs, lights, tri_material,
+                                      key, ox, oy, oz, dx, dy, dz, max_bounces, mode,
+                                      scene_scale, counters, record, rec_rays, rec_kind,
+                                      pixel * per_path)
                 image[py, px, 0] = r
                 image[py, px, 1] = g
                 image[py, px, 2] = b
@@ -296,11 +327,14 @@ def _coprime_stride(n):
 
 
 def render_frame(bvh, mats, lights, tri_material, cam, width, height, *, seed, frame,
-                 max_bounces, mode, scene_scale, image, tile_counters, record=None):
+                 max_bounces, mode, scene_scale, image, tile_counters, record=None,
+                 textures=None, uvs=None, alpha=None):
     """Render one frame (one sample per pixel) into ``image`` (H, W, 3) float64.
 
-    ``tile_counters`` (n_tiles, 3) int64 is overwritten with the per-tile counters
-    (node visits, triangle tests, rays).  ``record`` is ``None`` or a pair
+    ``tile_counters`` (n_tiles, 5) int64 is overwritten with the per-tile counters
+    (node visits, triangle tests, alpha tests, skipped hits, rays).  ``textures`` (a
+    TextureTable) and ``uvs`` (float32 (V, 2)) are needed when a material of ``mats`` has a
+    colour map; ``alpha`` is the scene's AlphaMask or None (no cut-outs).  ``record`` is ``None`` or a pair
     ``(rays (H*W*rays_per_path, 8) float64, kind (H*W*rays_per_path,) int8)`` that receives
     every ray cast (origin, direction, tmin, tmax; kind 0 closest, 1 shadow, -1 unused).
 
@@ -313,6 +347,14 @@ def render_frame(bvh, mats, lights, tri_material, cam, width, height, *, seed, f
     if tile_counters.shape != (tile_count(width, height), N_COUNTERS):
         raise ValueError(f"tile_counters must have shape ({tile_count(width, height)}, "
                          f"{N_COUNTERS})")
+    if textures is None:
+        if np.any(mats.texture >= 0):
+            raise ValueError("a material has a colour map: pass textures and uvs")
+        textures = _NO_TEXTURES
+    if uvs is None:
+        if np.any(mats.texture >= 0) or alpha is not None:
+            raise ValueError("textured materials need the scene's uvs")
+        uvs = _NO_UVS
     tile_counters[:] = 0
     if record is None:
         rec_rays = np.empty((1, 8), np.float64)
@@ -326,9 +368,9 @@ def render_frame(bvh, mats, lights, tri_material, cam, width, height, *, seed, f
         rec_kind[:] = -1
         do_record = True
     t0 = time.perf_counter()
-    _render_tiles(bvh, mats, lights, tri_material, cam, width, height, TILE_SIZE, seed, frame,
-                  max_bounces, mode, scene_scale, image, tile_counters, do_record, rec_rays,
-                  rec_kind)
+    _render_tiles(bvh, alpha, mats, textures, uvs, lights, tri_material, cam, width, height,
+                  TILE_SIZE, seed, frame, max_bounces, mode, scene_scale, image, tile_counters,
+                  do_record, rec_rays, rec_kind)
     return time.perf_counter() - t0
 
 

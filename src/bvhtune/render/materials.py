@@ -88,10 +88,14 @@ class MaterialTable(NamedTuple):
     emission: np.ndarray   # float64 (M, 3)
     ior: np.ndarray        # float64 (M,)
     alpha: np.ndarray      # float64 (M, 2) GGX alpha_x, alpha_y
+    texture: np.ndarray    # int32 (M,) colour map in the scene's TextureTable, -1 for none
 
 
-def pack_materials(materials: Sequence) -> MaterialTable:
-    """Pack :class:`~bvhtune.scene.model.Material` objects into a :class:`MaterialTable`."""
+def pack_materials(materials: Sequence, texture_index=None) -> MaterialTable:
+    """Pack :class:`~bvhtune.scene.model.Material` objects into a :class:`MaterialTable`.
+
+    ``texture_index`` (int32 (M,), from :func:`bvhtune.render.textures.pack_textures`) gives
+    each material's colour map; None: no colour maps (``albedo`` everywhere)."""
     if len(materials) == 0:
         raise ValueError("a scene needs at least one material")
     kinds, albedo, emission, ior, alpha = [], [], [], [], []
@@ -111,6 +115,8 @@ def pack_materials(materials: Sequence) -> MaterialTable:
         emission=np.ascontiguousarray(emission, dtype=np.float64).reshape(-1, 3),
         ior=np.asarray(ior, dtype=np.float64),
         alpha=np.ascontiguousarray(alpha, dtype=np.float64).reshape(-1, 2),
+        texture=np.full(len(materials), -1, np.int32) if texture_index is None
+        else np.ascontiguousarray(texture_index, dtype=np.int32).reshape(len(materials)),
     )
 
 
@@ -173,15 +179,16 @@ def is_delta(kind):
 
 
 @njit(cache=True)
-def bsdf_eval(mats, m, wox, woy, woz, wix, wiy, wiz):
-    """``(f_r, f_g, f_b, pdf)`` of material ``m`` for the pair (wo, wi); zero for delta BSDFs.
+def bsdf_eval(mats, m, ar, ag, ab, wox, woy, woz, wix, wiy, wiz):
+    """``(f_r, f_g, f_b, pdf)`` of material ``m`` with albedo ``(ar, ag, ab)`` (its table
+    albedo, or the colour map's value at the hit) for the pair (wo, wi); zero for delta
+    BSDFs.
 
     ``pdf`` is the solid-angle density with which :func:`bsdf_sample` would pick ``wi``.
     """
     kind = mats.kind[m]
     if woz <= 0.0 or wiz <= 0.0 or is_delta(kind):
         return 0.0, 0.0, 0.0, 0.0
-    ar, ag, ab = mats.albedo[m, 0], mats.albedo[m, 1], mats.albedo[m, 2]
     if kind == GLOSSY:
         ax, ay = mats.alpha[m, 0], mats.alpha[m, 1]
         hx, hy, hz = wox + wix, woy + wiy, woz + wiz
@@ -200,15 +207,14 @@ def bsdf_eval(mats, m, wox, woy, woz, wix, wiy, wiz):
 
 
 @njit(cache=True)
-def bsdf_sample(mats, m, wox, woy, woz, u_lobe, u1, u2):
-    """Sample an incident direction for outgoing ``wo``.
+def bsdf_sample(mats, m, ar, ag, ab, wox, woy, woz, u_lobe, u1, u2):
+    """Sample an incident direction for outgoing ``wo`` (albedo as in :func:`bsdf_eval`).
 
     Returns ``(wix, wiy, wiz, w_r, w_g, w_b, pdf, delta, ok)`` where ``w = f |cos| / pdf`` is
     the sample weight, ``pdf`` the solid-angle density (0 for delta lobes, ``delta`` True)
     and ``ok`` False when no direction is produced (the path ends).
     """
     kind = mats.kind[m]
-    ar, ag, ab = mats.albedo[m, 0], mats.albedo[m, 1], mats.albedo[m, 2]
     if kind == DIELECTRIC:
         entering = woz > 0.0
         cos_o = abs(woz)
@@ -256,7 +262,8 @@ def bsdf_sample(mats, m, wox, woy, woz, u_lobe, u1, u2):
 @njit(cache=True)
 def _eval_many(mats, m, wo, wi, f_out, pdf_out):
     for k in range(wo.shape[0]):
-        fr, fg, fb, pdf = bsdf_eval(mats, m, wo[k, 0], wo[k, 1], wo[k, 2],
+        fr, fg, fb, pdf = bsdf_eval(mats, m, mats.albedo[m, 0], mats.albedo[m, 1],
+                                    mats.albedo[m, 2], wo[k, 0], wo[k, 1], wo[k, 2],
                                     wi[k, 0], wi[k, 1], wi[k, 2])
         f_out[k, 0], f_out[k, 1], f_out[k, 2] = fr, fg, fb
         pdf_out[k] = pdf
@@ -266,7 +273,8 @@ def _eval_many(mats, m, wo, wi, f_out, pdf_out):
 def _sample_many(mats, m, wo, u, wi_out, w_out, pdf_out, delta_out, ok_out):
     for k in range(wo.shape[0]):
         wix, wiy, wiz, wr, wg, wb, pdf, delta, ok = bsdf_sample(
-            mats, m, wo[k, 0], wo[k, 1], wo[k, 2], u[k, 0], u[k, 1], u[k, 2])
+            mats, m, mats.albedo[m, 0], mats.albedo[m, 1], mats.albedo[m, 2],
+            wo[k, 0], wo[k, 1], wo[k, 2], u[k, 0], u[k, 1], u[k, 2])
         wi_out[k, 0], wi_out[k, 1], wi_out[k, 2] = wix, wiy, wiz
         w_out[k, 0], w_out[k, 1], w_out[k, 2] = wr, wg, wb
         pdf_out[k] = pdf

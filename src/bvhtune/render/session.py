@@ -37,6 +37,8 @@ from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 from .camera import camera_frame
 from .film import Film
 from .integrator import (
+    COUNTER_ALPHA_SKIPPED,
+    COUNTER_ALPHA_TESTS,
     COUNTER_NODE_VISITS,
     COUNTER_RAYS,
     COUNTER_TRIANGLE_TESTS,
@@ -49,6 +51,7 @@ from .integrator import (
 )
 from .lights import build_light_table
 from .materials import pack_materials
+from .textures import pack_textures, scene_alpha_mask
 
 __all__ = ["RenderSession", "Measurement", "FrameResult", "ProgressiveResult"]
 
@@ -72,6 +75,9 @@ class Measurement:
     node_visits: int
     triangle_tests: int
     rays: int
+    #: alpha tests and cut-away hits of the traversal (0 in scenes without cut-outs)
+    alpha_tests: int = 0
+    alpha_skipped: int = 0
 
 
 @dataclass(frozen=True)
@@ -83,6 +89,8 @@ class FrameResult:
     node_visits: int
     triangle_tests: int
     rays: int
+    alpha_tests: int = 0
+    alpha_skipped: int = 0
 
 
 @dataclass
@@ -111,6 +119,14 @@ class ProgressiveResult:
     @property
     def rays(self) -> int:
         return sum(f.rays for f in self.frames)
+
+    @property
+    def alpha_tests(self) -> int:
+        return sum(f.alpha_tests for f in self.frames)
+
+    @property
+    def alpha_skipped(self) -> int:
+        return sum(f.alpha_skipped for f in self.frames)
 
 
 def _positive_int(name, value, minimum=1) -> int:
@@ -151,7 +167,11 @@ class RenderSession:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
         self.mode = mode
         self._mode_code = MODES[mode]
-        self.materials = pack_materials(scene.materials)
+        self.textures, colour_maps, cut_outs = pack_textures(scene.materials)
+        self.materials = pack_materials(scene.materials, colour_maps)
+        #: the traversal's cut-out masks, None when no triangle is cut out
+        self.alpha = scene_alpha_mask(scene, self.textures, cut_outs)
+        self.uvs = None if scene.uvs is None else np.ascontiguousarray(scene.uvs, np.float32)
         self.lights = build_light_table(scene.vertices, scene.triangles, scene.triangle_material,
                                         self.materials, scene.environment)
         self.triangle_material = np.ascontiguousarray(scene.triangle_material, dtype=np.int32)
@@ -161,6 +181,7 @@ class RenderSession:
                                        np.int64)
         #: the image of the last frame rendered by :meth:`measure` (float64 (H, W, 3))
         self.last_image = None
+        self.last_alpha = (0, 0)
         self._warm_up()
 
     # ----------------------------------------------------------------- internals
@@ -190,7 +211,10 @@ class RenderSession:
             render_frame(bvh, self.materials, self.lights, self.triangle_material, cam, size,
                          size, seed=self.seed, frame=0, max_bounces=self.max_bounces,
                          mode=self._mode_code, scene_scale=self.scene_scale, image=image,
-                         tile_counters=counters, record=rec)
+                         tile_counters=counters, record=rec, **self._texture_arguments())
+
+    def _texture_arguments(self) -> dict:
+        return {"textures": self.textures, "uvs": self.uvs, "alpha": self.alpha}
 
     def _camera(self, camera) -> np.ndarray:
         return camera_frame(camera, self.width, self.height)
@@ -211,7 +235,8 @@ class RenderSession:
         """Render frame ``frame`` from ``camera`` with a built BVH.
 
         Returns ``(seconds, (node_visits, triangle_tests, rays))``; the image is in
-        :attr:`last_image`.  ``record`` is passed to
+        :attr:`last_image` and the alpha counters of the frame in :attr:`last_alpha`
+        ``(alpha tests, skipped hits)``.  ``record`` is passed to
         :func:`~bvhtune.render.integrator.render_frame` (the benchmark's ray recording).
         """
         frame = _positive_int("frame", frame, minimum=0)
@@ -224,11 +249,13 @@ class RenderSession:
                                    cam, self.width, self.height, seed=self.seed,
                                    frame=frame, max_bounces=self.max_bounces,
                                    mode=self._mode_code, scene_scale=self.scene_scale,
-                                   image=image, tile_counters=tiles, record=record)
+                                   image=image, tile_counters=tiles, record=record,
+                                   **self._texture_arguments())
             if len(_render_tiles.signatures) == compiled:
                 break  # nothing was compiled or loaded inside the timed call
         totals = tiles.sum(axis=0)
         self.last_image = image.copy()
+        self.last_alpha = (int(totals[COUNTER_ALPHA_TESTS]), int(totals[COUNTER_ALPHA_SKIPPED]))
         return seconds, (int(totals[COUNTER_NODE_VISITS]), int(totals[COUNTER_TRIANGLE_TESTS]),
                          int(totals[COUNTER_RAYS]))
 
@@ -264,6 +291,8 @@ class RenderSession:
             node_visits=counters[0],
             triangle_tests=counters[1],
             rays=counters[2],
+            alpha_tests=self.last_alpha[0],
+            alpha_skipped=self.last_alpha[1],
         )
 
     def render_progressive(self, config: BuildConfig, camera, spp: int,
@@ -279,6 +308,6 @@ class RenderSession:
             frame = first_frame + k
             seconds, (nodes, tests, rays) = self.render(bvh, camera, frame)
             film.add(self._image)
-            frames.append(FrameResult(frame, seconds, nodes, tests, rays))
+            frames.append(FrameResult(frame, seconds, nodes, tests, rays, *self.last_alpha))
         return ProgressiveResult(image=film.mean(), build_s=build_s, frames=frames,
                                  variance=film.variance() if spp > 1 else None)

@@ -84,6 +84,26 @@ Decisions the paper leaves open:
   counts the materials read otherwise, e.g. "19 materials have illum 4 but d = 1 and no
   transmission filter Tf: read as opaque".
   Colours above 1 are clipped with a warning.
+* **Textures** (``map_Kd``, ``map_d``; read by Pillow: PNG, JPEG, TGA, ...; the texel
+  conventions are in :mod:`bvhtune.scene.textures`).  A texture file is found relative to
+  the MTL file, with ``\\`` read as ``/`` and, failing an exact match, a case-insensitive
+  one (exports from Windows).  ``map_Kd`` *replaces* ``Kd`` (as Blender's and most
+  renderers' importers do; the specification multiplies the two, but exporters write
+  ``Kd 0 0 0`` or arbitrary values beside a map): the map's mean linear colour stands in
+  for ``Kd`` in the rules below, and a diffuse or emissive material samples the map by
+  UV; glossy, mirror and glass materials do not use it (one warning per file counts them).
+  ``map_d`` is a cut-out on any material: a hit where its scalar is below 0.5 is no hit,
+  for camera, bounce and shadow rays alike.  The alpha comes only from ``map_d`` (the
+  specification's dissolve map): the alpha channel of a ``map_Kd`` image is not a cut-out
+  unless ``map_d`` names it.  Options other than ``-imfchan`` (``-s``, ``-o``, ``-clamp on``,
+  ...) are not applied, with one warning per MTL file.  A **missing or unreadable texture
+  file** is a :class:`SceneWarning` naming the MTL file and the texture file, once per
+  file; the material keeps its ``Kd`` (and no cut-out).  So is a textured material on
+  geometry without texture coordinates (``vt``).
+* **UV seams**: every distinct ``v/vt`` pair of an OBJ face is its own vertex (trimesh's
+  OBJ reader unmerges them, and ``process=False`` keeps anything from merging them
+  again), so per-vertex texture coordinates are per-corner ones; nothing here merges
+  vertices by position.
 * **glTF/GLB PBR materials**: emissiveFactor > 0 -> emissive; base-colour alpha < 1 ->
   dielectric; metallicFactor >= 0.5 -> specular when the GGX alpha (roughness squared) is
   below 1e-3, else glossy; otherwise diffuse (albedo the base colour).
@@ -109,6 +129,8 @@ import yaml
 from bvhtune.scene import standins
 from bvhtune.scene.cameras import Camera, default_camera_points
 from bvhtune.scene.model import MATERIAL_KINDS, Environment, Material, Scene, triangle_areas
+from bvhtune.scene.textures import (SCALAR_CHANNELS, Texture, TextureError,
+                                    default_scalar_channel, read_texture)
 
 __all__ = ["load_scene", "SceneFileError", "SceneWarning", "MESH_SUFFIXES",
            "material_from_mtl", "DEFAULT_MATERIAL"]
@@ -250,13 +272,31 @@ _MIRROR_ILLUM = (3, 5, 8)
 
 
 def material_from_mtl(name: str, kwargs: dict, source: str = "<mtl>",
-                      notes: dict[str, set[str]] | None = None) -> Material:
+                      notes: dict[str, set[str]] | None = None, texture: Texture | None = None,
+                      alpha_texture: Texture | None = None) -> Material:
     """Map one parsed MTL material (trimesh's ``SimpleMaterial.kwargs``: lower-case keys)
     onto a renderer material; the rules are in the module docstring.
 
-    Where ``illum`` asks for a class the other values contradict, the material's name is
-    added to ``notes[reason]`` (when given), so that the caller can warn once per file."""
+    ``texture`` and ``alpha_texture`` are the material's ``map_Kd`` and ``map_d`` images,
+    already read.  Where ``illum`` asks for a class the other values contradict, the
+    material's name is added to ``notes[reason]`` (when given), so that the caller can warn
+    once per file."""
+    material = _material_from_mtl(name, kwargs, source, notes, texture)
+    if texture is not None and material.texture is None and notes is not None:
+        notes.setdefault(_UNUSED_MAP_KD, set()).add(name)
+    if alpha_texture is not None:
+        material = dataclasses.replace(material, alpha_texture=alpha_texture)
+    return material
+
+
+#: the note of a material whose class does not use its colour map
+_UNUSED_MAP_KD = "map_Kd but is glossy, a mirror or glass: the colour map is not used"
+
+
+def _material_from_mtl(name: str, kwargs: dict, source: str, notes, texture) -> Material:
     kd = _mtl_vector(kwargs, "kd", (0.8, 0.8, 0.8))
+    if texture is not None:
+        kd = np.array(texture.mean_linear_colour)   # map_Kd replaces Kd (module docstring)
     ks = _mtl_vector(kwargs, "ks", (0.0, 0.0, 0.0))
     ke = _mtl_vector(kwargs, "ke", (0.0, 0.0, 0.0))
     ns = _mtl_scalar(kwargs, "ns", 0.0)
@@ -270,7 +310,8 @@ def material_from_mtl(name: str, kwargs: dict, source: str = "<mtl>",
             notes.setdefault(reason, set()).add(name)
 
     if ke.max() > 0:
-        return Material(name, "emissive", _clip_colour(kd, "Kd", where), np.maximum(ke, 0.0))
+        return Material(name, "emissive", _clip_colour(kd, "Kd", where), np.maximum(ke, 0.0),
+                        texture=texture)
     # Light passes only where d, Tr or Tf say so; illum is a hint (module docstring)
     tf = kwargs.get("tf")
     filtered = False
@@ -288,11 +329,17 @@ def material_from_mtl(name: str, kwargs: dict, source: str = "<mtl>",
     if ks.max() > kd.max() and ns > 0:
         alpha = float(np.clip(math.sqrt(2.0 / (ns + 2.0)), 1e-3, 1.0))
         return Material(name, "glossy", _clip_colour(ks, "Ks", where), roughness=(alpha, alpha))
-    return Material(name, "diffuse", _clip_colour(kd, "Kd", where))
+    return Material(name, "diffuse", _clip_colour(kd, "Kd", where), texture=texture)
 
 
 def _warn_material_notes(notes: dict[str, set[str]], where: str) -> None:
-    """One warning per mesh file that sums up the MTL materials read against their illum."""
+    """One warning per mesh file that sums up the MTL materials read against their illum,
+    and one for colour maps the materials' classes do not use."""
+    unused = notes.pop(_UNUSED_MAP_KD, None)
+    if unused:
+        warnings.warn(f"{where}: {len(unused)} material{'s' if len(unused) != 1 else ''} "
+                      f"({', '.join(sorted(unused))}) {'have' if len(unused) != 1 else 'has'} "
+                      f"{_UNUSED_MAP_KD}", SceneWarning, stacklevel=4)
     if notes:
         summary = "; ".join(f"{len(names)} material{'s' if len(names) != 1 else ''} "
                             f"{'have' if len(names) != 1 else 'has'} {reason}"
@@ -327,18 +374,187 @@ def _material_from_pbr(name: str, mat, source: str) -> Material:
     return Material(name, "diffuse", _clip_colour(colour[:3], "baseColor", where))
 
 
-def _file_material(visual, source: str, notes: dict[str, set[str]] | None = None) -> Material | None:
-    """The material of a trimesh geometry's visual, or None when it carries none."""
+def _file_material(visual, source: str, notes: dict[str, set[str]] | None = None,
+                   maps: "_TextureMaps | None" = None, has_uv: bool = False) -> Material | None:
+    """The material of a trimesh geometry's visual, or None when it carries none.
+
+    ``maps`` reads the MTL's ``map_Kd`` and ``map_d`` images; ``has_uv`` says whether the
+    geometry has texture coordinates (without them a textured material keeps its Kd)."""
     mat = getattr(visual, "material", None)
     if mat is None:
         return None
     name = getattr(mat, "name", None) or "material"
     kwargs = getattr(mat, "kwargs", None)
     if kwargs:  # parsed from an MTL file
-        return material_from_mtl(name, kwargs, source, notes)
+        texture = alpha = None
+        if maps is not None:
+            texture, alpha = maps.textures(name, has_uv)
+        return material_from_mtl(name, kwargs, source, notes, texture, alpha)
     if type(mat).__name__ == "PBRMaterial":
         return _material_from_pbr(name, mat, source)
     return None
+
+
+# ---------------------------------------------------------------------------- textures
+_MTL_LINE = re.compile(r"^[ \t]*(newmtl|map_kd|map_d)[ \t]+(.+?)[ \t]*$",
+                       re.MULTILINE | re.IGNORECASE)
+#: arguments of the MTL texture options (-o, -s, -t take one to three numbers)
+_MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-boost": 1, "-cc": 1, "-clamp": 1,
+                "-imfchan": 1, "-mm": 2, "-o": 3, "-s": 3, "-t": 3, "-texres": 1, "-bm": 1,
+                "-type": 1}
+#: options that do not change what a colour map or a cut-out looks like here
+_HARMLESS_OPTIONS = {"-imfchan", "-blendu", "-blendv", "-texres", "-bm", "-type"}
+
+
+def _number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _parse_map_statement(rest: str) -> tuple[str, dict[str, list[str]]]:
+    """The file name and the options of a ``map_*`` statement's arguments."""
+    tokens = rest.split()
+    options: dict[str, list[str]] = {}
+    i = 0
+    while i < len(tokens) and tokens[i].lower() in _MAP_OPTIONS:
+        key = tokens[i].lower()
+        i += 1
+        values: list[str] = []
+        while len(values) < _MAP_OPTIONS[key] and i < len(tokens) - 1:
+            if key in ("-o", "-s", "-t") and values and not _number(tokens[i]):
+                break
+            values.append(tokens[i])
+            i += 1
+        options[key] = values
+    return " ".join(tokens[i:]), options
+
+
+def _mtl_texture_statements(obj_data: bytes, obj_path: Path) -> dict[str, dict]:
+    """``material name -> {"mtl": Path, "map_kd": (file, options), "map_d": ...}`` from the
+    MTL libraries an OBJ names (trimesh reads ``map_Kd`` without its options and drops
+    unreadable images silently, so the statements are read here)."""
+    statements: dict[str, dict] = {}
+    for match in _MTLLIB.finditer(obj_data):
+        mtl = obj_path.parent / match.group(1).decode("utf-8", "replace").strip()
+        if not mtl.is_file():
+            continue  # warned about as a missing material library
+        current = None
+        for line in _MTL_LINE.finditer(mtl.read_text(encoding="utf-8", errors="replace")):
+            key, rest = line.group(1).lower(), line.group(2)
+            if key == "newmtl":
+                current = statements.setdefault(rest, {})
+                current.clear()
+                current["mtl"] = mtl
+            elif current is not None:
+                current[key] = _parse_map_statement(rest)
+    return statements
+
+
+def _find_texture(directory: Path, name: str) -> Path | None:
+    """``name`` relative to ``directory``: as written with ``\\`` read as ``/``, else
+    matched case-insensitively part by part; None when it is not there."""
+    relative = Path(name.replace("\\", "/"))
+    exact = relative if relative.is_absolute() else directory / relative
+    if exact.is_file():
+        return exact
+    if relative.is_absolute():
+        return None
+    here = directory
+    for part in relative.parts:
+        try:
+            matches = [p for p in here.iterdir() if p.name.lower() == part.lower()]
+        except OSError:
+            return None
+        if not matches:
+            return None
+        here = matches[0]
+    return here if here.is_file() else None
+
+
+class _TextureMaps:
+    """Reads the ``map_Kd`` / ``map_d`` images of one OBJ's materials, each file once, and
+    gathers what to warn about, so that each problem is one warning (:meth:`warn`)."""
+
+    def __init__(self, obj_data: bytes, obj_path: Path, where: str,
+                 cache: dict | None = None):
+        self.statements = _mtl_texture_statements(obj_data, obj_path)
+        self.where = where
+        self.cache = cache if cache is not None else {}
+        self.problems: dict[tuple[str, str], tuple[str, set[str]]] = {}
+        self.ignored_options: dict[str, set[str]] = {}
+        self.without_uv: set[str] = set()
+
+    def _read(self, name: str, which: str) -> Texture | None:
+        entry = self.statements.get(name, {})
+        if which not in entry:
+            return None
+        mtl = entry["mtl"]
+        file, options = entry[which]
+        for option, values in options.items():
+            if option in _HARMLESS_OPTIONS or (option in ("-clamp", "-cc")
+                                               and values[:1] == ["off"]):
+                continue
+            self.ignored_options.setdefault(str(mtl), set()).add(option)
+        if not file:
+            self._problem(mtl, file or "(none)", "names no file", name)
+            return None
+        found = _find_texture(mtl.parent, file)
+        if found is None:
+            self._problem(mtl, file, f"not found (looked for {mtl.parent / file})", name)
+            return None
+        channel = None
+        if which == "map_d":
+            channel = (options.get("-imfchan") or [""])[0].lower()
+            if channel not in SCALAR_CHANNELS:
+                if channel:
+                    self.ignored_options.setdefault(str(mtl), set()).add(f"-imfchan {channel}")
+                channel = None
+        key = (str(found.resolve()), which == "map_d", channel)
+        if key not in self.cache:
+            try:
+                if which == "map_d" and channel is None:
+                    channel = default_scalar_channel(found)
+                self.cache[key] = read_texture(found, channel)
+            except TextureError as exc:
+                self.cache[key] = exc
+        texture = self.cache[key]
+        if isinstance(texture, TextureError):
+            self._problem(mtl, file, f"cannot be read as an image ({texture.reason})", name)
+            return None
+        return texture
+
+    def _problem(self, mtl: Path, file: str, what: str, material: str) -> None:
+        self.problems.setdefault((str(mtl), file), (what, set()))[1].add(material)
+
+    def textures(self, name: str, has_uv: bool) -> tuple[Texture | None, Texture | None]:
+        """The material's colour map and cut-out mask (None where it has none or where the
+        file could not be used)."""
+        texture, alpha = self._read(name, "map_kd"), self._read(name, "map_d")
+        if (texture is not None or alpha is not None) and not has_uv:
+            self.without_uv.add(name)
+            return None, None
+        return texture, alpha
+
+    def warn(self) -> None:
+        for (mtl, file), (what, materials) in sorted(self.problems.items()):
+            names = ", ".join(map(repr, sorted(materials)))
+            warnings.warn(f"{self.where}: material library {mtl}: texture file {file} {what}; "
+                          f"material{'s' if len(materials) != 1 else ''} {names} "
+                          f"keep{'s' if len(materials) == 1 else ''} "
+                          f"{'its' if len(materials) == 1 else 'their'} Kd",
+                          SceneWarning, stacklevel=4)
+        for mtl, options in sorted(self.ignored_options.items()):
+            warnings.warn(f"{self.where}: material library {mtl}: texture options "
+                          f"{', '.join(sorted(options))} are not supported and were ignored",
+                          SceneWarning, stacklevel=4)
+        if self.without_uv:
+            names = ", ".join(map(repr, sorted(self.without_uv)))
+            warnings.warn(f"{self.where}: textured material{'s' if len(self.without_uv) != 1 else ''} "
+                          f"{names} on geometry without texture coordinates (vt): Kd is used",
+                          SceneWarning, stacklevel=4)
 
 
 # ------------------------------------------------------------------------------ meshes
@@ -428,9 +644,13 @@ def _transform_matrix(check: _Checker, spec, key: str) -> np.ndarray:
     return m
 
 
-def _load_mesh_file(path: Path, prefix: str, transform: np.ndarray, where: str | None = None):
+def _load_mesh_file(path: Path, prefix: str, transform: np.ndarray, where: str | None = None,
+                    texture_cache: dict | None = None):
     """Read one mesh file through trimesh.  Returns a list of parts
-    ``(mesh name, vertices (V,3) float64, triangles (T,3) int64, Material or None)``.
+    ``(mesh name, vertices (V,3) float64, triangles (T,3) int64, Material or None,
+    texture coordinates (V,2) float64 or None)``.
+
+    ``texture_cache`` (a dict) shares the texture images read among the mesh files of a scene.
 
     ``where`` starts every message: the scene file, the ``meshes[i]`` key and the mesh file
     (just the mesh file when it is loaded on its own)."""
@@ -439,8 +659,10 @@ def _load_mesh_file(path: Path, prefix: str, transform: np.ndarray, where: str |
     where = where or str(path)
     source: Any = str(path)
     kwargs: dict[str, Any] = {}
+    maps = None
     if path.suffix.lower() == ".obj":
         data = path.read_bytes()
+        maps = _TextureMaps(data, path, where, texture_cache)
         for name in _missing_mtl_files(data, path):
             warnings.warn(f"{where}: material library {name} not found; its triangles get the "
                           f"default material", SceneWarning, stacklevel=3)
@@ -473,11 +695,25 @@ def _load_mesh_file(path: Path, prefix: str, transform: np.ndarray, where: str |
             continue
         m = transform @ np.asarray(node_transform, dtype=np.float64)
         vertices = vertices @ m[:3, :3].T + m[:3, 3]
-        material = _file_material(geometry.visual, str(path), notes)
+        uv = getattr(geometry.visual, "uv", None)
+        if uv is not None:
+            uv = np.asarray(uv, dtype=np.float64)
+            if uv.ndim != 2 or uv.shape[0] != len(vertices) or uv.shape[1] < 2:
+                uv = None
+            else:
+                uv = uv[:, :2]
+                if not np.all(np.isfinite(uv)):
+                    raise SceneFileError(f"{where}: texture coordinates of {geometry_name!r} "
+                                         f"are NaN or infinite")
+        material = _file_material(geometry.visual, str(path), notes, maps, uv is not None)
+        if material is None or (material.texture is None and material.alpha_texture is None):
+            uv = None   # texture coordinates only where a texture reads them
         mesh_name = f"{prefix}/{geometry_name}" if len(loaded.graph.nodes_geometry) > 1 or \
             geometry_name != path.name else prefix
-        parts.append((mesh_name, vertices, faces, material))
+        parts.append((mesh_name, vertices, faces, material, uv))
     _warn_material_notes(notes, where)
+    if maps is not None:
+        maps.warn()
     if skipped:
         warnings.warn(f"{where}: skipped {skipped} non-triangle geometries (points or lines)",
                       SceneWarning, stacklevel=3)
@@ -637,13 +873,14 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
         if missing:
             check.fail("materials", f"no material defined for {', '.join(map(repr, missing))} "
                                     f"(used by generator {gen_name!r})")
-        parts.append(("", result.vertices, result.triangles, "", None, "generator"))
+        parts.append(("", result.vertices, result.triangles, "", None, "generator", None))
         generated = result
         origin = f"stand-in {gen_name}"
     else:
         generated = None
         origin = "meshes"
         bare_mesh = path.suffix.lower() in MESH_SUFFIXES
+        texture_cache: dict = {}
         for i, entry in enumerate(check.sequence(spec["meshes"], "meshes", 1)):
             key = f"meshes[{i}]"
             entry = check.mapping(entry, key, _MESH_KEYS, ("file",))
@@ -659,13 +896,14 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
                 _defined_material(check, override, f"{key}.material", yaml_materials)
             transform = _transform_matrix(check, entry.get("transform"), f"{key}.transform")
             sources[key] = str(file) if bare_mesh else f"{path}: {key} (mesh file {file})"
-            for mesh_name, v, t, mat in _load_mesh_file(file, prefix, transform, sources[key]):
+            for mesh_name, v, t, mat, uv in _load_mesh_file(file, prefix, transform,
+                                                            sources[key], texture_cache):
                 if override is not None:
-                    parts.append((mesh_name, v, t, override, None, key))
+                    parts.append((mesh_name, v, t, override, None, key, None))
                 elif mat is None:
-                    parts.append((mesh_name, v, t, DEFAULT_MATERIAL.name, None, key))
+                    parts.append((mesh_name, v, t, DEFAULT_MATERIAL.name, None, key, None))
                 else:
-                    parts.append((mesh_name, v, t, mat.name, mat, key))
+                    parts.append((mesh_name, v, t, mat.name, mat, key, uv))
     for i, light in enumerate(check.sequence(spec.get("lights", []) or [], "lights")):
         key = f"lights[{i}]"
         light = check.mapping(light, key, _LIGHT_KEYS, ("corners", "material"))
@@ -679,7 +917,7 @@ def load_scene(path, detail: float | str | None = None) -> Scene:
         if not yaml_materials[mat].emits:
             check.fail(f"{key}.material", f"material {mat!r} of a light must be emissive")
         light_name = check.string(light.get("name", f"light_{i}"), f"{key}.name")
-        parts.append((light_name, quad, np.array([[0, 1, 2], [0, 2, 3]]), mat, None, key))
+        parts.append((light_name, quad, np.array([[0, 1, 2], [0, 2, 3]]), mat, None, key, None))
 
     if "ground" in spec:
         parts.append(_ground_part(check, spec.get("ground") or {}, parts, yaml_materials))
@@ -709,7 +947,7 @@ def _ground_part(check: _Checker, spec, parts, yaml_materials):
     # corners in this order make (p1 - p0) x (p2 - p0) point up (+y)
     quad = np.array([[cx - half, height, cz - half], [cx - half, height, cz + half],
                      [cx + half, height, cz + half], [cx + half, height, cz - half]])
-    return ("ground", quad, np.array([[0, 1, 2], [0, 2, 3]]), material, None, "ground")
+    return ("ground", quad, np.array([[0, 1, 2], [0, 2, 3]]), material, None, "ground", None)
 
 
 def _assemble(path, name, parts, generated, yaml_materials, environment, cameras,
@@ -740,11 +978,12 @@ def _assemble(path, name, parts, generated, yaml_materials, environment, cameras
         return material_ids[mat_name]
 
     vertex_blocks, triangle_blocks, mesh_blocks, material_blocks = [], [], [], []
+    uv_blocks: list[np.ndarray | None] = []
     part_keys: list[str] = []  # the scene-file key of every triangle block
     mesh_names: list[str] = []
     mesh_ids: dict[str, int] = {}
     offset = 0
-    for mesh_name, v, t, mat_name, defined, key in parts:
+    for mesh_name, v, t, mat_name, defined, key, uv in parts:
         if generated is not None and key == "generator":
             slot_to_material = np.array([material_id(s, None, "materials")
                                          for s in generated.slots], dtype=np.int64)
@@ -764,12 +1003,18 @@ def _assemble(path, name, parts, generated, yaml_materials, environment, cameras
             material_blocks.append(np.full(len(t), material_id(mat_name, defined, key, prefix),
                                            dtype=np.int64))
         vertex_blocks.append(np.asarray(v, dtype=np.float64))
+        uv_blocks.append(uv)
         triangle_blocks.append(np.asarray(t, dtype=np.int64) + offset)
         part_keys.append(key)
         offset += len(v)
     if not triangle_blocks or sum(len(t) for t in triangle_blocks) == 0:
         raise SceneFileError(f"{path}: the scene has no triangles")
     vertices = np.concatenate(vertex_blocks)
+    uvs = None
+    if any(uv is not None for uv in uv_blocks):
+        # parts without texture coordinates (no textured material) get (0, 0)
+        uvs = np.concatenate([np.zeros((len(v), 2)) if uv is None else uv
+                              for v, uv in zip(vertex_blocks, uv_blocks)])
     triangles = np.concatenate(triangle_blocks)
     tri_mesh = np.concatenate(mesh_blocks)
     tri_material = np.concatenate(material_blocks)
@@ -803,6 +1048,8 @@ def _assemble(path, name, parts, generated, yaml_materials, environment, cameras
     if not used.all():
         new_index = np.cumsum(used) - 1
         vertices, triangles = vertices[used], new_index[triangles]
+        if uvs is not None:
+            uvs = uvs[used]
     # drop meshes and materials that lost all their triangles (or were never used)
     mesh_used = np.bincount(tri_mesh, minlength=len(mesh_names)) > 0
     material_used = np.bincount(tri_material, minlength=len(materials)) > 0
@@ -827,8 +1074,7 @@ def _assemble(path, name, parts, generated, yaml_materials, environment, cameras
         scene = Scene(name=name, vertices=vertices, triangles=triangles, triangle_mesh=tri_mesh,
                       triangle_material=tri_material, mesh_names=mesh_names,
                       materials=materials, environment=environment, camera_points=cameras,
-                      source=str(path),
-                      origin=origin)
+                      source=str(path), origin=origin, uvs=uvs)
     except ValueError as exc:
         raise SceneFileError(f"{path}: {exc}") from None
     # seed the cached property (functools.cached_property keeps its value in the

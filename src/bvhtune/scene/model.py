@@ -11,6 +11,13 @@ once and cached on the scene without going stale.
 
 Lights (§3.1, Table 2 "Number of lights"): an *area light* is a triangle whose material has
 non-zero emission (``kind == "emissive"``); the environment is a light when it emits.
+
+Textures (issue 17): a material may carry a colour map (``Material.texture``, MTL
+``map_Kd``, which replaces ``albedo`` where the surface has texture coordinates) and a
+cut-out mask (``Material.alpha_texture``, MTL ``map_d``: a hit where the mask is below 0.5
+is no hit).  ``Scene.uvs`` holds one texture coordinate per vertex; a per-vertex UV is a
+per-corner UV, because vertices are never merged: the OBJ reader makes every distinct
+``v/vt`` pair its own vertex, so a UV seam is two vertices at one position.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from functools import cached_property
 import numpy as np
 
 from bvhtune.scene.cameras import Camera
+from bvhtune.scene.textures import Texture
 
 __all__ = ["MATERIAL_KINDS", "Material", "Environment", "Scene", "diffuse_fraction",
            "triangle_areas"]
@@ -54,6 +62,11 @@ class Material:
     radiance of an emitter (non-zero exactly when ``kind == "emissive"``), ``ior`` the index
     of refraction (dielectrics, and the Fresnel term of glossy surfaces) and ``roughness``
     the GGX ``(alpha_x, alpha_y)`` of glossy surfaces (anisotropic when they differ).
+
+    ``texture`` (a :class:`~bvhtune.scene.textures.Texture` or None) is the colour map of a
+    diffuse or emissive surface: where the surface has texture coordinates it replaces
+    ``albedo``, which then holds the map's mean linear colour (what the class decision and
+    the ``diffuse_ratio`` indicator use).  ``alpha_texture`` is the cut-out mask of any kind.
     """
 
     name: str
@@ -62,9 +75,18 @@ class Material:
     emission: np.ndarray = (0.0, 0.0, 0.0)
     ior: float = 1.5
     roughness: tuple[float, float] = (0.2, 0.2)
+    texture: Texture | None = None
+    alpha_texture: Texture | None = None
 
     def __post_init__(self):
         where = f"material {self.name!r}"
+        for key in ("texture", "alpha_texture"):
+            value = getattr(self, key)
+            if value is not None and not isinstance(value, Texture):
+                raise ValueError(f"{where}: {key} must be a Texture or None, got {value!r}")
+        if self.texture is not None and self.kind not in ("diffuse", "emissive"):
+            raise ValueError(f"{where}: only diffuse and emissive materials take a colour "
+                             f"texture (kind {self.kind!r})")
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"material name must be a non-empty string, got {self.name!r}")
         if self.kind not in MATERIAL_KINDS:
@@ -102,8 +124,10 @@ class Material:
     def __eq__(self, other):
         if not isinstance(other, Material):
             return NotImplemented
-        return (self.name, self.kind, self.ior, self.roughness) == \
-            (other.name, other.kind, other.ior, other.roughness) \
+        return (self.name, self.kind, self.ior, self.roughness, self.texture,
+                self.alpha_texture) == \
+            (other.name, other.kind, other.ior, other.roughness, other.texture,
+             other.alpha_texture) \
             and np.array_equal(self.albedo, other.albedo) \
             and np.array_equal(self.emission, other.emission)
 
@@ -198,6 +222,9 @@ class Scene:
     #: where the geometry comes from: "stand-in <generator>" (§5's scenes, generated) or
     #: "meshes" (real mesh files)
     origin: str = "meshes"
+    #: texture coordinates, float32 (V, 2) per vertex (OBJ ``vt``: v = 0 is the image's
+    #: bottom row), or None when no material has a texture
+    uvs: np.ndarray | None = None
     #: values derived from the (read-only) arrays, filled on first use by the stages that
     #: need them (e.g. the camera-independent Table 2 indicators)
     _derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -238,6 +265,18 @@ class Scene:
         if not isinstance(self.environment, Environment):
             raise ValueError(f"{where}: environment must be an Environment")
         self.camera_points = list(self.camera_points)
+        uvs = self.uvs
+        if uvs is not None:
+            uvs = np.ascontiguousarray(uvs, dtype=np.float32)
+            if uvs.shape != (len(vertices), 2):
+                raise ValueError(f"{where}: uvs must have shape ({len(vertices)}, 2), got "
+                                 f"{uvs.shape}")
+            if not np.all(np.isfinite(uvs)):
+                raise ValueError(f"{where}: texture coordinates must be finite")
+            uvs.setflags(write=False)
+        elif any(m.texture is not None or m.alpha_texture is not None for m in self.materials):
+            raise ValueError(f"{where}: textured materials need texture coordinates (uvs)")
+        self.uvs = uvs
         for arr in (vertices, triangles, mesh, material):
             arr.setflags(write=False)
         self.vertices, self.triangles = vertices, triangles
@@ -328,6 +367,11 @@ class Scene:
             "environment_light": self.environment.emits,
             "lights": lights + int(self.environment.emits),
             "materials": len(self.materials),
+            "textures": len({t for m in self.materials for t in (m.texture, m.alpha_texture)
+                             if t is not None}),
+            "alpha_tested_triangles": int(np.count_nonzero(
+                np.array([m.alpha_texture is not None for m in self.materials],
+                         dtype=bool)[self.triangle_material])),
             "materials_by_kind": {kind: sum(m.kind == kind for m in self.materials)
                                   for kind in MATERIAL_KINDS},
             "triangles_by_material_kind": self.material_kinds(),
