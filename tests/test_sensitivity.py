@@ -23,7 +23,7 @@ from bvhtune.scene import load_scene, read_cameras
 from bvhtune.tune.sensitivity import (ANALYSIS_COLUMNS, SAMPLE_COLUMNS, analyse_morris,
                                       morris_camera, morris_design, path_cameras, run_morris,
                                       unique_configurations)
-from bvhtune.tune.space import MORTON_UNUSED, config_key, decode
+from bvhtune.tune.space import MORTON_UNUSED, config_key, decode, encode
 from bvhtune.tune.store import MeasurementStore
 
 TIMING = ["build_s", "render_s"]
@@ -183,7 +183,7 @@ def test_the_most_interacting_pair_is_found():
     rng = np.random.default_rng(1)
     X = rng.random((2000, 11))
     y = X[:, 0] + X[:, 1] + 6 * (X[:, 2] - 0.5) * (X[:, 3] - 0.5)
-    model, _ = fit_surrogate(X, y, seed=1, n_estimators=100)
+    model, _ = fit_surrogate(X, y, seed=1, n_estimators=60)
     # S2 needs a larger design than S1 and ST: at N = 512 the pairs of x2 with inputs
     # that do nothing come out near 0.09 +- 0.07
     _, pairs = sobol_on_model(model.predict, NAMES, base_samples=2048, seed=1)
@@ -247,6 +247,16 @@ def test_surrogate_samples_are_one_per_camera_and_configuration(study):
     data = surrogate_samples(both, "render_cost")
     assert len(data) == unique_configurations(samples)
     assert data[[f"u_{n}" for n in PARAMETER_NAMES]].to_numpy().min() > 0
+
+
+def test_snapping_is_encode_of_decode():
+    rng = np.random.default_rng(4)
+    points = rng.random((3000, 11))
+    points[:500] = np.round(points[:500] * 6) / 6          # on and near cell boundaries
+    points[500:600, 0] = 0.1                               # Morton
+    points[600:700, 4], points[600:700, 5] = 0.9, 0.1      # minLeafSize > maxLeafSize
+    expected = np.stack([encode(decode(u)) for u in points])
+    assert np.allclose(snap_points(points), expected, rtol=0, atol=1e-12)
 
 
 def test_snapping_canonicalises_morton_points():

@@ -57,9 +57,10 @@ from sklearn.ensemble import RandomForestRegressor
 from sklearn.metrics import r2_score
 from sklearn.model_selection import KFold, cross_val_predict
 
-from bvhtune.bvh.config import PARAMETER_NAMES, RECOMMENDED, BuildConfig
+from bvhtune.bvh.config import PARAMETER_NAMES, PARAMETERS, RECOMMENDED, BuildConfig
 from bvhtune.evaluate.protocol import objective_values
-from bvhtune.tune.space import DIMENSION, config_key, decode, encode
+from bvhtune.tune.space import (COST_GRID, DIMENSION, MORTON_UNUSED, config_key, encode,
+                                 parameter_values)
 
 __all__ = [
     "DEFAULT_BASE_SAMPLES",
@@ -106,7 +107,7 @@ SURROGATE_COLUMNS = ("scene", "objective", "n_samples", "n_cameras", "n_infeasib
 
 
 # -- generic: a model on the unit cube ------------------------------------------------------
-def fit_surrogate(X: np.ndarray, y: np.ndarray, *, seed: int = 0, n_estimators: int = 200,
+def fit_surrogate(X: np.ndarray, y: np.ndarray, *, seed: int = 0, n_estimators: int = 100,
                   min_samples_leaf: int = 1, folds: int = 5, n_jobs: int | None = 1):
     """A random forest on ``(X, y)`` and its held-out R² (out-of-fold predictions of a
     shuffled ``folds``-fold cross-validation, seeded).  Returns ``(model, r2)``; the model
@@ -184,16 +185,41 @@ def _saltelli(d: int, bounds: tuple, base_samples: int, seed: int, second_order:
 
 
 def snap_points(points: np.ndarray) -> np.ndarray:
-    """Each unit-cube point replaced by the encoding of its canonical configuration
-    (``encode(decode(u))``): the cell centre of every discrete parameter, costs on the
-    0.01 grid, Morton's unused parameters at their defaults."""
-    points = np.asarray(points, dtype=np.float64)
-    return np.stack([_snap(tuple(u)) for u in points]) if len(points) else points.copy()
+    """Each unit-cube point replaced by the encoding of its canonical configuration,
+    ``encode(decode(u))`` row by row: the cell centre of every discrete parameter, costs
+    on the 0.01 grid, ``minLeafSize`` repaired, Morton's unused parameters at their
+    defaults.
 
-
-@functools.lru_cache(maxsize=1 << 17)
-def _snap(u: tuple) -> np.ndarray:
-    return encode(decode(np.asarray(u)))
+    Vectorised (a Saltelli design has tens of thousands of points, and ``decode`` takes
+    ~0.1 ms each); the rules are those of :mod:`bvhtune.tune.space`, and a test checks
+    the result equals ``encode(decode(u))``.
+    """
+    u = np.clip(np.asarray(points, dtype=np.float64), 0.0, 1.0)
+    if u.ndim != 2 or u.shape[1] != DIMENSION:
+        raise ValueError(f"points of the tuning space have {DIMENSION} coordinates, got "
+                         f"shape {u.shape}")
+    out = np.empty_like(u)
+    cells = {}
+    for axis, spec in enumerate(PARAMETERS):
+        if spec.kind == "real":
+            steps = np.round((spec.low + u[:, axis] * (spec.high - spec.low)) / COST_GRID)
+            out[:, axis] = (steps * COST_GRID - spec.low) / (spec.high - spec.low)
+        else:
+            k = len(parameter_values(spec))
+            cells[spec.name] = np.minimum(np.floor(u[:, axis] * k), k - 1)
+            out[:, axis] = (cells[spec.name] + 0.5) / k
+    # minLeafSize > maxLeafSize is repaired by lowering minLeafSize (both cells are the
+    # value minus one, on equally many cells)
+    low, high = PARAMETER_NAMES.index("minLeafSize"), PARAMETER_NAMES.index("maxLeafSize")
+    repair = cells["minLeafSize"] > cells["maxLeafSize"]
+    out[repair, low] = out[repair, high]
+    # Morton codes do not read these (§3.2): their defaults
+    morton = cells["quality"] == 0
+    default = encode(RECOMMENDED)
+    for name in MORTON_UNUSED:
+        axis = PARAMETER_NAMES.index(name)
+        out[morton, axis] = default[axis]
+    return out
 
 
 # -- the scene's samples ---------------------------------------------------------------------
@@ -266,7 +292,7 @@ def scene_sensitivity(
     r2_threshold: float = DEFAULT_R2_THRESHOLD,
     share: float = DEFAULT_SHARE,
     target: str = "log",
-    n_estimators: int = 200,
+    n_estimators: int = 100,
     folds: int = 5,
 ) -> SensitivityResult:
     """Sobol indices per scene and objective on a random forest fitted to ``samples``.

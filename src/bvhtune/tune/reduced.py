@@ -48,7 +48,7 @@ from bvhtune.tune.baseline import (
     inputs_digest,
     trace_tables,
 )
-from bvhtune.tune.nelder_mead import NelderMead
+from bvhtune.tune.nelder_mead import NelderMead, NelderMeadTuner
 from bvhtune.tune.objectives import OBJECTIVES, objective_value
 from bvhtune.tune.space import canonicalise, decode, encode
 from bvhtune.tune.store import (MeasurementSettings, MeasurementStore, TraceFileError,
@@ -90,19 +90,22 @@ def _free_axes(parameters: Sequence[str]) -> list[int]:
     return sorted(PARAMETER_NAMES.index(n) for n in names)
 
 
-class ReducedTuner:
+class ReducedTuner(NelderMeadTuner):
     """Nelder–Mead over the ``parameters`` axes of the unit cube, the rest held at ``start``.
 
-    The interface of :class:`~bvhtune.tune.nelder_mead.NelderMeadTuner` (``ask``,
-    ``ask_point``, ``tell``, ``step``, ``best_config``, ``best_value``, ``converged``,
-    ``search``).  Held parameters sit at the encoding of their ``start`` value, so every
-    configuration asked has them at that value (up to canonicalisation: with Morton codes
+    A :class:`~bvhtune.tune.nelder_mead.NelderMeadTuner` whose search
+    (:class:`~bvhtune.tune.nelder_mead.NelderMead`) runs on ``k`` axes: ``ask``,
+    ``ask_point`` (the full 11-dimensional point) and ``best_config`` put the held
+    coordinates back; ``tell``, ``step``, ``best_value`` and ``converged`` are inherited.
+    Held parameters sit at the encoding of their ``start`` value, so every configuration
+    asked has them at that value (up to canonicalisation: with Morton codes
     ``sahBlockSize`` and the costs take their defaults, which are the recommended values).
     """
 
     def __init__(self, parameters: Sequence[str], start: BuildConfig = RECOMMENDED,
                  seed: int | np.random.SeedSequence | np.random.Generator | None = 0, *,
                  xatol: float = 1e-4, fatol: float = 1e-4, penalty: float = math.inf) -> None:
+        # not NelderMeadTuner.__init__: its simplex spans all eleven axes
         self.axes = _free_axes(parameters)
         self.parameters = tuple(PARAMETER_NAMES[a] for a in self.axes)
         self.start = start
@@ -127,25 +130,10 @@ class ReducedTuner:
         """The full 11-dimensional unit-cube point behind :meth:`ask`."""
         return self._full(self.search.ask())
 
-    def tell(self, value: float | None, feasible: bool = True) -> None:
-        self.search.tell(value, feasible)
-
-    @property
-    def step(self) -> str:
-        return self.search.step
-
     @property
     def best_config(self) -> BuildConfig | None:
         p = self.search.best_point
         return None if p is None else decode(self._full(p))
-
-    @property
-    def best_value(self) -> float:
-        return self.search.best_value
-
-    @property
-    def converged(self) -> bool:
-        return self.search.converged
 
 
 def search_reduced(
