@@ -14,7 +14,8 @@ from bvhtune.render.session import RenderSession
 from bvhtune.scene import load_scene, read_cameras
 from bvhtune.tune.baseline import camera_seed, run_baseline, search_camera, trace_tables
 from bvhtune.tune.nelder_mead import NelderMeadTuner
-from bvhtune.tune.reduced import (METRIC_COLUMNS, ReducedTuner, reduced_metrics,
+from bvhtune.tune.reduced import (FRONTIER_ROW_COLUMNS, METRIC_COLUMNS, ReducedTuner,
+                                  reduced_frontier_rows, reduced_metrics,
                                   reduced_table, reduced_trace_path, run_reduced,
                                   search_reduced, summarise_reduced)
 from bvhtune.tune.store import MeasurementSettings, TraceFileError, iter_trace_files
@@ -115,6 +116,17 @@ def test_run_reduced_writes_trace_files_the_tables_read(box, tmp_path):
         assert m.full_iterations_to_target <= ITERATIONS
     summary = summarise_reduced(metrics)
     assert set(summary["scene"]) == {"box", "all"}
+
+    # on the trade-off frontier, against the full search's roofline
+    points = reduced_frontier_rows(traces, recommended, full, full_rec, caps=[10])
+    assert list(points.columns) == list(FRONTIER_ROW_COLUMNS)
+    assert sorted(set(points["iterations"])) == [10, ITERATIONS]
+    last = points[points["iterations"] == ITERATIONS].set_index("camera")
+    for m in metrics.itertuples():
+        assert last.loc[m.camera, "reached_value"] == m.reduced_best
+        assert last.loc[m.camera, "roofline_fraction"] == pytest.approx(m.final_roofline_fraction)
+        values = traces.loc[traces["camera"] == m.camera, "value"]
+        assert last.loc[m.camera, "cumulative_time"] == pytest.approx(values.sum())
 
 
 def test_iterations_to_the_target_and_the_final_fraction():

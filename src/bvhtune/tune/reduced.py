@@ -56,8 +56,10 @@ from bvhtune.tune.store import (MeasurementSettings, MeasurementStore, TraceFile
 
 __all__ = [
     "DEFAULT_KS",
+    "FRONTIER_ROW_COLUMNS",
     "METRIC_COLUMNS",
     "ReducedTuner",
+    "reduced_frontier_rows",
     "reduced_metrics",
     "reduced_table",
     "reduced_trace_path",
@@ -372,3 +374,50 @@ def summarise_reduced(metrics: pd.DataFrame) -> pd.DataFrame:
                      "geomean_final_roofline_fraction":
                          geometric_mean(g["final_roofline_fraction"])})
     return pd.DataFrame(rows)
+
+
+#: columns of :func:`reduced_frontier_rows` (the frontier's, with ``k`` and ``parameters``)
+FRONTIER_ROW_COLUMNS = ("strategy", "k", "parameters", "iterations", "objective", "scene",
+                        "camera", "n_frames", "cumulative_time", "reached_value",
+                        "roofline_value", "recommended_value", "roofline_fraction",
+                        "overhead", "overhead_s")
+
+
+def reduced_frontier_rows(reduced: pd.DataFrame, reduced_recommended: pd.DataFrame,
+                          full: pd.DataFrame, full_recommended: pd.DataFrame,
+                          caps: Sequence[int] = (10, 20, 40, 80)) -> pd.DataFrame:
+    """Reduced searches as points of the trade-off frontier
+    (:mod:`bvhtune.evaluate.tradeoff.frontier`), strategy ``reduced_search``: per camera,
+    ``k`` and stopping point, the cumulative time over the full search's N frames and the
+    configuration kept, against the **full** search's roofline (so ``roofline_fraction``
+    is the "final fraction of the full roofline" and ``overhead`` is comparable with the
+    full search's).  One row per camera (the frontier repeats per-camera strategies on
+    each validation row of a split; that merge is the caller's).
+    """
+    from bvhtune.evaluate.tradeoff.common import (cumulative_search_time, iteration_caps,
+                                                  search_frames)
+
+    full_frames = search_frames(full, full_recommended).set_index(["scene", "camera",
+                                                                   "objective"])
+    rows = []
+    for (k, parameters), part in reduced.groupby(["k", "parameters"], sort=True):
+        frames = search_frames(part, reduced_recommended)
+        for f in frames.itertuples(index=False):
+            key = (f.scene, f.camera, f.objective)
+            if key not in full_frames.index:
+                continue
+            whole = full_frames.loc[key]
+            roof, n = float(whole["roofline_value"]), int(whole["n_iterations"])
+            if not np.isfinite(roof):
+                continue
+            for cap in iteration_caps(caps, min(n, int(f.n_iterations))):
+                c, b = cumulative_search_time(f.frame_times, f.feasible_values, cap, n,
+                                              f.recommended_value)
+                rows.append({"strategy": "reduced_search", "k": int(k), "parameters": parameters,
+                             "iterations": cap, "objective": f.objective, "scene": f.scene,
+                             "camera": int(f.camera), "n_frames": n, "cumulative_time": c,
+                             "reached_value": b, "roofline_value": roof,
+                             "recommended_value": f.recommended_value,
+                             "roofline_fraction": roof / b, "overhead": c / (n * roof) - 1.0,
+                             "overhead_s": c - n * roof})
+    return pd.DataFrame(rows, columns=list(FRONTIER_ROW_COLUMNS))
