@@ -50,7 +50,8 @@ def test_lint_is_clean(profile, tmp_path):
 def test_workflow_is_snakefmt_formatted():
     rules = REPO / "workflow" / "rules"
     files = [REPO / "Snakefile", *(rules / f"{name}.smk" for name in
-                                   ("common", "scenes", "baselines", "evaluate", "plots", "report"))]
+                                   ("common", "scenes", "baselines", "evaluate", "plots", "report",
+                                    "tradeoffs"))]
     result = subprocess.run([str(SNAKEFMT), "--check", *map(str, files)], capture_output=True,
                             text=True, timeout=60)
     assert result.returncode == 0, result.stdout + result.stderr
@@ -154,7 +155,7 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
     assert {"evaluate", "probe", "tradeoff_hybrid_run", "tradeoff_repeats"} <= seen
     assert any(r.startswith("tune_") for r in seen)
     # the evaluation under the other camera normalisations renders too
-    assert {"evaluate_table2", "evaluate_section4_2"} <= seen
+    assert "evaluate_normalisation" in seen
     assert "timing=1" in snakemake("-n", "--cores", "2", "--configfile",
                                    str(REPO / "config" / "test.yaml"), cwd=tmp_path).stdout
 
@@ -185,14 +186,17 @@ def test_default_profile_runs_from_a_different_working_directory(tmp_path):
     assert not (tmp_path / "results").exists()  # a dry run writes nothing
 
 
-def test_stale_trace_files_are_refused(tmp_path):
-    """A trace file the configuration does not produce would be scanned by collect-traces
-    and evaluate; the workflow names it instead of evaluating it."""
+def test_stale_trace_files_are_never_read(tmp_path):
+    """A trace file the configuration does not produce (an earlier run's) is no input: the
+    commands are given the configuration's trace files, never a directory to scan."""
     stale = tmp_path / "results" / "test" / "traces" / "gallery" / "render_time" / "camera_0000.json"
     stale.parent.mkdir(parents=True)
     stale.write_text("{}")
-    result = snakemake("-n", "--cores", "2", "--configfile", str(REPO / "config" / "test.yaml"),
-                       cwd=tmp_path)
-    assert result.returncode != 0
-    assert "gallery/render_time/camera_0000.json" in result.stdout + result.stderr
+    result = snakemake("-n", "-p", "--cores", "2", "--configfile",
+                       str(REPO / "config" / "test.yaml"), cwd=tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    commands = [line for line in result.stdout.splitlines()
+                if "bvhtune collect-traces" in line or "bvhtune evaluate" in line]
+    assert commands and all("camera_0000.json" in c for c in commands)
+    assert not any("gallery" in c or c.rstrip().endswith("/traces") for c in commands)
     shutil.rmtree(tmp_path / "results")

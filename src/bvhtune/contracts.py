@@ -90,22 +90,28 @@ class Artifact:
 REGISTRY: dict[str, Artifact] = {}
 
 #: stage -> the source files (relative to the package) its results depend on.  A directory
-#: stands for every module in it.
+#: stands for every module in it.  This module, bvhtune.atomic and bvhtune.cli.arguments
+#: are in none: they check and write what a stage computes, and the workflow passes every
+#: option, so editing them (registering a new stage's artifacts) reruns nothing.
 STAGES: dict[str, tuple[str, ...]] = {
-    "scene": ("scene", "cli/scene_commands.py", "contracts.py", "atomic.py"),
+    "scene": ("scene", "cli/scene_commands.py"),
     "preview": ("scene", "render", "bvh", "cli/render_commands.py"),
-    "tune": ("scene", "render", "bvh", "tune", "cli/tune_commands.py", "cli/limits.py"),
-    "collect": ("tune/baseline.py", "tune/store.py", "contracts.py", "atomic.py",
-                "cli/tune_commands.py"),
-    "estimate": ("tune/estimate.py", "cli/plot_commands.py"),
-    "evaluate": ("evaluate/protocol.py", "evaluate/measure.py", "evaluate/tables.py", "predict",
-                 "tune", "scene", "render", "bvh", "contracts.py", "cli/evaluate_commands.py"),
-    "metrics": ("evaluate/metrics.py", "evaluate/tables.py", "contracts.py",
-                "cli/evaluate_commands.py"),
-    "tradeoffs": ("evaluate/tradeoff", "evaluate/protocol.py", "evaluate/measure.py",
-                  "evaluate/metrics.py", "predict", "tune", "render", "bvh", "scene",
-                  "contracts.py", "cli/tradeoff_commands.py"),
-    "figures": ("plots/style.py", "contracts.py", "cli/plot_commands.py"),
+    "tune": ("scene", "render", "bvh", "tune/baseline.py", "tune/nelder_mead.py",
+             "tune/objectives.py", "tune/space.py", "tune/store.py", "cli/tune_commands.py",
+             "cli/limits.py"),
+    "collect": ("tune/baseline.py", "tune/store.py", "cli/tune_commands.py"),
+    "estimate": ("plots/estimate.py", "cli/plot_commands.py"),
+    "evaluate": ("evaluate/protocol.py", "evaluate/measure.py", "predict", "tune/objectives.py",
+                 "tune/space.py", "tune/store.py", "scene", "render", "bvh",
+                 "cli/evaluate_commands.py"),
+    "metrics": ("evaluate/metrics.py", "cli/evaluate_commands.py"),
+    "tradeoffs": ("evaluate/tradeoff/__init__.py", "evaluate/tradeoff/common.py",
+                  "evaluate/tradeoff/frontier.py", "evaluate/tradeoff/hybrid_run.py",
+                  "evaluate/tradeoff/model_size.py", "evaluate/tradeoff/repeats.py",
+                  "evaluate/protocol.py", "evaluate/measure.py",
+                  "evaluate/metrics.py", "predict", "tune/objectives.py", "tune/space.py",
+                  "tune/store.py", "render", "bvh", "scene", "cli/tradeoff_commands.py"),
+    "figures": ("plots/style.py", "cli/plot_commands.py"),
     "summary": ("plots/summary.py", "plots/paper.py", "plots/previews.py",
                 "cli/plot_commands.py"),
 }
@@ -207,7 +213,8 @@ def require(table, wanted: Iterable[str], label: str, where: str | os.PathLike |
     missing = [c for c in wanted if c not in table.columns]
     if missing:
         prefix = f"{where}: " if where is not None else ""
-        raise ContractError(f"{prefix}the {label} table lacks the column(s) {missing}")
+        label = f"{label} " if label else ""
+        raise ContractError(f"{prefix}the {label}table lacks the column(s) {missing}")
 
 
 def check_columns(table, name: str, where: str | os.PathLike | None = None,
@@ -258,9 +265,10 @@ def _check_measured(table, file: Path) -> None:
             )
 
 
-def read_table(file: str | os.PathLike, name: str | None = None):
+def read_table(file: str | os.PathLike, name: str | Iterable[str] | None = None):
     """Read a CSV table and check it against artifact ``name``'s contract (``None``: any
-    table); errors name the file and the column.  ``feasible`` must hold True/False and
+    table; a list of column names: a table that has those); errors name the file and the
+    column.  ``feasible`` must hold True/False and
     every feasible row a finite measurement; ``scene`` is read as text."""
     import pandas as pd
 
@@ -271,8 +279,10 @@ def read_table(file: str | os.PathLike, name: str | None = None):
         table = pd.read_csv(file)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise ContractError(f"{file}: not a readable CSV table ({exc})") from None
-    if name is not None:
+    if isinstance(name, str):
         check_columns(table, name, file)
+    elif name is not None:
+        require(table, name, "", file)
     if "feasible" in table.columns:
         if not _dtype_ok(table["feasible"], "bool"):
             raise ContractError(f"{file}: column 'feasible' must be bool (True/False), "
@@ -359,22 +369,42 @@ for _item in (
     # metrics stage
     Artifact("converged_speedups", "metrics/converged_speedups.csv", "metrics",
              title="converged speedup",
-             columns=("scene:str", "camera:int", "objective:str", "speedup:float"),
+             columns=("scene:str", "camera:int", "objective:str", "n_iterations:int",
+                      "recommended_value:float", "converged_value:float", "speedup:float",
+                      "best_iteration:any"),
              key=("scene", "camera", "objective"), doc="Fig. 4: converged over recommended"),
     Artifact("converged_summary", "metrics/converged_summary.csv", "metrics",
-             title="converged summary", columns=("scene:str", "objective:str"),
+             title="converged summary",
+             columns=("objective:str", "scene:str", "n:int", "median_speedup:float",
+                      "geomean_speedup:float", "min_speedup:float"),
              key=("scene", "objective"), doc="Fig. 4 per scene"),
     Artifact("predictor_metrics", "metrics/predictor_metrics.csv", "metrics",
              title="predictor metric",
              columns=("scene:str", "split:int", "camera:int", "predictor:str", "objective:str",
-                      "n_iterations:int", "break_even:float", "break_even_class:str"),
+                      "n_iterations:int", "search_time:float", "search_infeasible:any",
+                      "recommended_value:float", "roofline_value:float",
+                      "predicted_value:float", "prediction_feasible:any",
+                      "prediction_source:any", "predictor_time:float",
+                      "speedup_over_search:float", "roofline_fraction:float",
+                      "virtual_best_value:float", "search_overhead:float",
+                      "predictor_overhead:float", "overhead_reduction:float",
+                      "break_even:float", "break_even_method:any", "break_even_class:str"),
              key=("split", "scene", "camera", "objective", "predictor"),
              doc="§5.2 metrics per validation camera and predictor (Fig. 5-10)"),
     Artifact("summary", "metrics/summary.csv", "metrics", title="metric summary",
-             columns=("scene:str", "objective:str", "predictor:str"),
+             columns=("objective:str", "predictor:str", "scene:str", "n:int",
+                      "geomean_speedup_over_search:float", "median_speedup_over_search:float",
+                      "fraction_faster_than_search:float", "geomean_roofline_fraction:float",
+                      "geomean_overhead_reduction:float", "median_overhead_reduction:float",
+                      "break_even_mean:float", "break_even_median:float",
+                      "n_break_even:int", "n_predictor_better:int", "n_parallel:int",
+                      "n_infeasible_predictions:int"),
              key=("scene", "objective", "predictor"), doc="the metrics per scene and pooled (all)"),
     Artifact("model_summary", "metrics/model_summary.csv", "metrics", title="model summary",
-             columns=("objective:str", "predictor:str"), key=("objective", "predictor"),
+             columns=("objective:str", "predictor:str", "splits:int", "entries:float",
+                      "memory_bytes:float", "median_train_s:float", "median_query_s:float",
+                      "oracle_agreement:float"),
+             key=("objective", "predictor"),
              doc="model size and cost per predictor"),
     # trade-off studies
     Artifact("frontier", "tradeoffs/frontier.csv", "tradeoffs", title="frontier",

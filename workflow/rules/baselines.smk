@@ -13,12 +13,10 @@ rule probe:
     """The first iterations of camera 0's searches: measured per-sample costs."""
     input:
         scene=scene_input,
-        cameras=f"{RESULTS}/{{scene}}/cameras.csv",
+        cameras=artifact_path("cameras"),
+        code=stage_code("tune"),
     output:
-        expand(
-            f"{RESULTS}/probe/traces/{{{{scene}}}}/{{objective}}/camera_0000.json",
-            objective=OBJECTIVES,
-        ),
+        [trace_file("{scene}", o, 0, probe=True) for o in OBJECTIVES],
     log:
         f"{RESULTS}/logs/{{scene}}/probe.log",
     benchmark:
@@ -50,8 +48,9 @@ rule runtime_estimate:
     input:
         probes=[path for scene in SCENES for path in probe_traces(scene)],
         benchmarks=expand(f"{RESULTS}/benchmarks/probe_{{scene}}.tsv", scene=SCENES),
+        code=stage_code("estimate"),
     output:
-        f"{RESULTS}/runtime_estimate.md",
+        artifact_path("runtime_estimate"),
     log:
         f"{RESULTS}/logs/runtime_estimate.log",
     priority: 50
@@ -84,6 +83,7 @@ for _scene in SCENES:
             input:
                 scene=scene_file(_scene),
                 cameras=cameras_csv(_scene),
+                code=stage_code("tune"),
             output:
                 [trace_file(_scene, o, k) for o in OBJECTIVES for k in _cameras],
             log:
@@ -117,16 +117,15 @@ rule collect_traces:
     """The tidy trace tables of docs/ARCHITECTURE.md: one row per search iteration, and
     the recommended configuration's own measurement per camera (iteration -1)."""
     input:
-        traces=checked_traces,
+        traces=all_traces(),
+        code=stage_code("collect"),
     output:
-        traces=f"{RESULTS}/traces.csv",
-        recommended=f"{RESULTS}/recommended.csv",
+        traces=artifact_path("traces"),
+        recommended=artifact_path("recommended_traces"),
     log:
         f"{RESULTS}/logs/collect_traces.log",
     conda:
         CONDA_ENV
-    params:
-        traces=traces_dir,
     shell:
-        "bvhtune collect-traces {params.traces} --traces {output.traces}"
+        "bvhtune collect-traces {input.traces} --traces {output.traces}"
         " --recommended {output.recommended} > {log} 2>&1"

@@ -1,19 +1,14 @@
 # Configuration checks and the helpers every rule file uses (no rules here).
 #
-# Layout of the results (RESULTS = config["results"], relative to the working directory):
+# Every file a rule reads or writes below RESULTS (= config["results"], relative to the
+# working directory) is an artifact of bvhtune.contracts: its path, columns and producing
+# stage are declared there once, and docs/ARCHITECTURE.md lists them.  Rules name them by
+# artifact_path(name, **wildcards) and declare the modules their results depend on by
+# stage_code(stage).  Besides them: <RESULTS>/logs/ and <RESULTS>/benchmarks/ (per job).
 #
-#   <RESULTS>/<scene>/cameras.csv, indicators.csv, scene_info.json, preview.png
-#   <RESULTS>/probe/traces/<scene>/<objective>/camera_0000.json   run-time estimate probe
-#   <RESULTS>/runtime_estimate.md
-#   <RESULTS>/traces/<scene>/<objective>/camera_KKKK.json         the §5.2.1 baselines
-#   <RESULTS>/cache/segment-*.jsonl      measurement cache (never declared: shared by
-#                                        every measuring job, append-only per job)
-#   <RESULTS>/traces.csv, recommended.csv                          tidy trace tables
-#   <RESULTS>/evaluation/*.csv, evaluation.json                    the 80/20 protocol
-#   <RESULTS>/metrics/*.csv                                        §5.1-5.2 metrics
-#   <RESULTS>/figures/fig*.png|pdf, previews.png|pdf               the paper's figures
-#   <RESULTS>/summary.md, config.yaml                              ours beside the paper's
-#   <RESULTS>/logs/, <RESULTS>/benchmarks/                         per job
+# The measurement cache <RESULTS>/cache is not declared: every measuring job appends its
+# own segment to it, and Snakemake would delete a declared output before rerunning the
+# job that makes it, losing measurements other jobs replay (bvhtune.tune.store).
 
 from pathlib import Path
 
@@ -25,6 +20,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.io import strip_wildcard_constraints
 from snakemake.utils import validate
 
+import importlib.util
 import math
 
 
@@ -60,6 +56,24 @@ REPO = Path(workflow.basedir)
 # make a project that was moved, copied or mounted elsewhere (repository and results
 # together) rerun every job ("Set of input files has changed").
 REPO_PATH = Path(os.path.relpath(REPO))
+
+
+def _load(module):
+    """A stdlib-only module of the package, by file path: Snakemake's own process need not
+    have bvhtune's dependencies (with --sdm conda the jobs have them, not it)."""
+    name = f"_bvhtune_{Path(module).name}"
+    spec = importlib.util.spec_from_file_location(
+        name, REPO / "src" / "bvhtune" / f"{module}.py"
+    )
+    loaded = importlib.util.module_from_spec(spec)
+    sys.modules[name] = loaded  # dataclasses look their module up
+    spec.loader.exec_module(loaded)
+    return loaded
+
+
+contracts = _load("contracts")
+scene_detail_module = _load("scene/detail")
+
 
 # The software environment of every rule, used with `--sdm conda` (snakemake --lint
 # asks every rule to name one); the path is relative to the rule files.
@@ -194,25 +208,11 @@ def scene_input(wildcards):
 
 
 def scene_detail(scene):
-    """The level of detail of a stand-in as a number, or None (the file's own / a mesh).
-
-    "paper" is resolved here from the scene file's generator.paper_detail (falling back
-    to generator.detail, as bvhtune.scene.loader does), because the measurement settings
-    (part of the cache key) record the number.
-    """
-    detail = config["detail"]
-    if isinstance(detail, dict):
-        detail = detail.get(scene)
-    if detail is None:
-        return None
-    with open(scene_file(scene)) as fh:
-        document = yaml.safe_load(fh) or {}
-    generator = document.get("generator")
-    if not isinstance(generator, dict):
-        return None  # a mesh scene: detail has no effect
-    if detail == "paper":
-        detail = generator.get("paper_detail", generator.get("detail", 1.0))
-    return float(detail)
+    """The level of detail of a scene as the number bvhtune records, or None (the file's
+    own, or a scene of meshes): bvhtune.scene.detail resolves `paper`, in one place."""
+    return scene_detail_module.profile_detail(
+        scene_file(scene), config["detail"], scene
+    )
 
 
 def detail_argument(wildcards):
@@ -220,24 +220,50 @@ def detail_argument(wildcards):
     return "" if detail is None else f"--detail {detail!r}"
 
 
+def artifact_path(name, **wildcards):
+    """The path of a bvhtune.contracts artifact below RESULTS; wildcards not given stay
+    Snakemake wildcards ({scene})."""
+    return contracts.path(name, RESULTS, **wildcards)
+
+
+def artifacts(*names):
+    """{name: path} of bvhtune.contracts artifacts (a rule's named outputs)."""
+    return {name: artifact_path(name) for name in names}
+
+
+def stage_code(stage, *plots):
+    """The source files a stage's results depend on (bvhtune.contracts.STAGES), and the
+    plotting modules ``plots`` that draw a figure, as inputs: editing one reruns exactly
+    the results it can change."""
+    files = contracts.stage_code(stage, REPO_PATH / "src" / "bvhtune")
+    files += [str(REPO_PATH / "src" / "bvhtune" / "plots" / f"{m}.py") for m in plots]
+    return sorted(set(files))
+
+
+def stage_tables(stage, prefix=None):
+    """Every artifact a stage writes (tables and metadata), below RESULTS or ``prefix``."""
+    root = RESULTS if prefix is None else prefix
+    return [contracts.path(a.name, root) for a in contracts.stage_artifacts(stage)]
+
+
 def cameras_csv(scene):
-    return f"{RESULTS}/{scene}/cameras.csv"
+    return artifact_path("cameras", scene=scene)
+
+
+def indicators_csv(scene):
+    return artifact_path("indicators", scene=scene)
 
 
 # -- measurements -------------------------------------------------------------------------
 def measurement_arguments(scene):
     """The measurement settings of the tune CLI (identical for the probe and baseline, so
     that they share the measurement cache)."""
-    m = MEASUREMENT
+    # the profile's keys are the options' names (bvhtune.cli.arguments)
     args = [
-        f"--width {m['width']}",
-        f"--height {m['height']}",
-        f"--max-bounces {m['max_bounces']}",
-        f"--render-seed {m['render_seed']}",
-        f"--repeats {m['repeats']}",
+        f"--{key.replace('_', '-')} {value}"
+        for key, value in MEASUREMENT.items()
+        if value is not None
     ]
-    if m["threads"] is not None:
-        args.append(f"--threads {m['threads']}")
     detail = scene_detail(scene)
     if detail is not None:
         args.append(f"--detail {detail!r}")
@@ -268,7 +294,7 @@ def timing_threads():
         return 1
 
 
-CACHE = f"{RESULTS}/cache"
+CACHE = artifact_path("cache")
 
 
 # -- baselines ----------------------------------------------------------------------------
@@ -278,10 +304,13 @@ def camera_chunks():
     return [list(range(k, min(k + size, N_CAMERAS))) for k in range(0, N_CAMERAS, size)]
 
 
-def trace_file(scene, objective, camera, root=None):
+def trace_file(scene, objective, camera, probe=False):
     """Path of a trace file (bvhtune.tune.baseline.trace_path)."""
-    root = f"{RESULTS}" if root is None else root
-    return f"{root}/traces/{scene}/{objective}/camera_{camera:04d}.json"
+    if probe:
+        return artifact_path("probe_trace", scene=scene, objective=objective)
+    return artifact_path(
+        "trace", scene=scene, objective=objective, camera=f"{camera:04d}"
+    )
 
 
 def scene_traces(scene):
@@ -289,32 +318,13 @@ def scene_traces(scene):
 
 
 def all_traces():
+    """Every trace file of the configuration: the CLIs read exactly these (a stale trace
+    file of an earlier configuration beside them is never read)."""
     return [path for scene in SCENES for path in scene_traces(scene)]
 
 
-def checked_traces(wildcards):
-    """Every trace file of the configuration, for the rules that read the traces/
-    directory as a whole (collect-traces and evaluate scan it recursively).  A trace
-    file there that this configuration does not produce (fewer cameras or other scenes
-    than a previous run) would be evaluated with the rest, so it is an error naming it.
-    """
-    expected = set(all_traces())
-    root = Path(f"{RESULTS}/traces")
-    stale = sorted(
-        str(p) for p in root.rglob("camera_*.json") if str(p) not in expected
-    )
-    if stale:
-        raise ValueError(
-            f"{len(stale)} trace file(s) under {root} are not produced by this "
-            f"configuration (e.g. {stale[0]}), but `bvhtune collect-traces` and "
-            f"`bvhtune evaluate` would read them: delete them (or use another `results` "
-            f"directory)"
-        )
-    return sorted(expected)
-
-
 def probe_traces(scene):
-    return [trace_file(scene, o, 0, root=f"{RESULTS}/probe") for o in OBJECTIVES]
+    return [trace_file(scene, o, 0, probe=True) for o in OBJECTIVES]
 
 
 def tune_out_dir(wildcards, output):
@@ -322,23 +332,21 @@ def tune_out_dir(wildcards, output):
     return str(Path(output[0]).parents[3])
 
 
-def traces_dir(wildcards, input):
-    """The traces/ directory holding the trace files of the input."""
-    return str(Path(input.traces[0]).parents[2])
+def rbf_arguments():
+    """The evaluation's RBF model (§4.2) as options of `bvhtune evaluate` and `bvhtune
+    tradeoff` (the profile's evaluation.rbf keys -> bvhtune.cli.arguments' options)."""
+    rbf = EVALUATION["rbf"]
+    return (
+        f"--rbf-features {rbf['features']} --rbf-width {rbf['width']}"
+        f" --learning-rate {rbf['learning_rate']} --epochs {rbf['epochs']}"
+        f" --decay {rbf['decay']} --step {rbf['step']}"
+    )
 
 
 # -- figures ------------------------------------------------------------------------------
-def plot_code(*modules, style=True):
-    """The plotting modules a figure is drawn by (``modules`` and, for figures, the shared
-    style), as inputs: editing one reruns exactly the figures drawn with it (and nothing
-    upstream)."""
-    names = (*(("style",) if style else ()), *modules)
-    return [str(REPO_PATH / "src" / "bvhtune" / "plots" / f"{m}.py") for m in names]
-
-
 def figure(name):
     """PNG and PDF of a figure."""
-    return [f"{RESULTS}/figures/{name}.png", f"{RESULTS}/figures/{name}.pdf"]
+    return [artifact_path("figure", figure=name, ext=ext) for ext in ("png", "pdf")]
 
 
 FIGURE_NAMES = [
@@ -362,28 +370,11 @@ def scene_targets(scene):
     """Everything one scene produces on its own (before the pooled evaluation)."""
     return [
         cameras_csv(scene),
-        f"{RESULTS}/{scene}/indicators.csv",
-        f"{RESULTS}/{scene}/scene_info.json",
-        f"{RESULTS}/{scene}/preview.png",
+        indicators_csv(scene),
+        artifact_path("scene_info", scene=scene),
+        artifact_path("preview", scene=scene),
         *scene_traces(scene),
     ]
-
-
-METRIC_TABLES = [
-    "converged_speedups",
-    "converged_summary",
-    "predictor_metrics",
-    "summary",
-    "model_summary",
-]
-EVALUATION_FILES = [
-    "splits.csv",
-    "predictions.csv",
-    "searches.csv",
-    "recommended.csv",
-    "models.csv",
-    "evaluation.json",
-]
 
 
 #: the camera normalisations the evaluation is also run under, besides the profile's own
@@ -394,13 +385,25 @@ OTHER_NORMALISATIONS = [
 ]
 
 
+def one_of(values):
+    """A wildcard constraint matching exactly ``values`` (none: matching nothing)."""
+    import re
+
+    return "|".join(re.escape(str(v)) for v in values) or "(?!x)x"
+
+
+#: the values of every wildcard of a rule's output, for every_result (rule files add theirs)
+RESULT_WILDCARDS = {"scene": SCENES, "reading": OTHER_NORMALISATIONS}
+
+
 def normalisation_dir(reading):
     """Where the evaluation under another camera normalisation goes."""
     return f"{RESULTS}/camera_normalisation/{reading}"
 
 
-def normalisation_file(reading, stage, name):
-    return f"{normalisation_dir(reading)}/{stage}/{name}"
+def normalisation_file(reading, name):
+    """An evaluation or metric artifact of the run under another camera normalisation."""
+    return contracts.path(name, normalisation_dir(reading))
 
 
 def every_result():
@@ -415,8 +418,10 @@ def every_result():
     files = []
     for r in workflow.rules:
         for pattern in r.output:
-            # per-scene rules ({scene} is the only wildcard; its constraint is stripped)
-            files.extend(expand(strip_wildcard_constraints(pattern), scene=SCENES))
+            # each wildcard over its values (RESULT_WILDCARDS; constraints stripped)
+            files.extend(
+                expand(strip_wildcard_constraints(pattern), **RESULT_WILDCARDS)
+            )
     return list(dict.fromkeys(files))
 
 

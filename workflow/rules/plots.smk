@@ -1,23 +1,24 @@
 # The paper's figures, PNG and PDF, drawn only from the cached tidy tables: a figure
-# depends on its tables and on the plotting modules that draw it (plot_code), so editing
-# a plotting module or deleting a figure reruns that figure and nothing upstream.
+# depends on its tables and on the plotting modules that draw it (stage_code("figures",
+# ...)), so editing a plotting module or deleting a figure reruns that figure and nothing
+# upstream.
 
 
 rule fig2:
     """Fig. 2: one camera's tuning traces under both objectives, with the recommended
     configuration's line (§3.3, §5.1)."""
     input:
-        traces=f"{RESULTS}/traces.csv",
-        recommended=f"{RESULTS}/recommended.csv",
-        code=plot_code("traces"),
+        traces=artifact_path("traces"),
+        recommended=artifact_path("recommended_traces"),
+        code=stage_code("figures", "traces"),
     output:
         png=report(
-            f"{RESULTS}/figures/fig2.png",
+            figure("fig2")[0],
             caption="../report/fig2.rst",
             category="Figures",
             subcategory="Search-based tuning (§5.1)",
         ),
-        pdf=f"{RESULTS}/figures/fig2.pdf",
+        pdf=figure("fig2")[1],
     log:
         f"{RESULTS}/logs/figures/fig2.log",
     localrule: True
@@ -34,16 +35,16 @@ rule fig2:
 rule fig4:
     """Fig. 4: speedup of the converged configuration over the recommended one (§5.1)."""
     input:
-        table=f"{RESULTS}/metrics/converged_speedups.csv",
-        code=plot_code("converged"),
+        table=artifact_path("converged_speedups"),
+        code=stage_code("figures", "converged"),
     output:
         png=report(
-            f"{RESULTS}/figures/fig4.png",
+            figure("fig4")[0],
             caption="../report/fig4.rst",
             category="Figures",
             subcategory="Search-based tuning (§5.1)",
         ),
-        pdf=f"{RESULTS}/figures/fig4.pdf",
+        pdf=figure("fig4")[1],
     log:
         f"{RESULTS}/logs/figures/fig4.log",
     localrule: True
@@ -60,17 +61,17 @@ rule fig5:
     """Fig. 5: one validation camera's search trace, the predictors' lines and the
     roofline; the time saved and the missed potential shaded (§5.2)."""
     input:
-        searches=f"{RESULTS}/evaluation/searches.csv",
-        metrics=f"{RESULTS}/metrics/predictor_metrics.csv",
-        code=plot_code("example"),
+        searches=artifact_path("searches"),
+        metrics=artifact_path("predictor_metrics"),
+        code=stage_code("figures", "example"),
     output:
         png=report(
-            f"{RESULTS}/figures/fig5.png",
+            figure("fig5")[0],
             caption="../report/fig5.rst",
             category="Figures",
             subcategory="Predictive tuning (§5.2)",
         ),
-        pdf=f"{RESULTS}/figures/fig5.pdf",
+        pdf=figure("fig5")[1],
     log:
         f"{RESULTS}/logs/figures/fig5.log",
     localrule: True
@@ -93,18 +94,19 @@ rule fig5:
 
 
 rule fig6:
-    """Fig. 6: predictor speedups over the search, render time (§5.2.2)."""
+    """Fig. 6: predictor speedups over the search, render time (§5.2.2); Fig. 9 (fig9,
+    below) is the same for total time (§5.2.3)."""
     input:
-        metrics=f"{RESULTS}/metrics/predictor_metrics.csv",
-        code=plot_code("speedup", "converged"),
+        metrics=artifact_path("predictor_metrics"),
+        code=stage_code("figures", "speedup", "converged"),
     output:
         png=report(
-            f"{RESULTS}/figures/fig6.png",
+            figure("fig6")[0],
             caption="../report/fig6.rst",
             category="Figures",
             subcategory="Predictive tuning (§5.2)",
         ),
-        pdf=f"{RESULTS}/figures/fig6.pdf",
+        pdf=figure("fig6")[1],
     log:
         f"{RESULTS}/logs/figures/fig6.log",
     localrule: True
@@ -112,24 +114,26 @@ rule fig6:
         CONDA_ENV
     params:
         scenes=" ".join(SCENES),
+        objective="render_time",
     shell:
-        "bvhtune plot speedup --metrics {input.metrics} --objective render_time"
+        "bvhtune plot speedup --metrics {input.metrics} --objective {params.objective}"
         " --scenes {params.scenes} --out {output} > {log} 2>&1"
 
 
 rule fig7:
-    """Fig. 7: predictors against the roofline per scene and camera, render time (§5.2.2)."""
+    """Fig. 7: predictors against the roofline per scene and camera, render time (§5.2.2);
+    Fig. 10 (fig10, below) is the same for total time (§5.2.3)."""
     input:
-        metrics=f"{RESULTS}/metrics/predictor_metrics.csv",
-        code=plot_code("roofline", "speedup", "converged"),
+        metrics=artifact_path("predictor_metrics"),
+        code=stage_code("figures", "roofline", "speedup", "converged"),
     output:
         png=report(
-            f"{RESULTS}/figures/fig7.png",
+            figure("fig7")[0],
             caption="../report/fig7.rst",
             category="Figures",
             subcategory="Predictive tuning (§5.2)",
         ),
-        pdf=f"{RESULTS}/figures/fig7.pdf",
+        pdf=figure("fig7")[1],
     log:
         f"{RESULTS}/logs/figures/fig7.log",
     localrule: True
@@ -137,24 +141,25 @@ rule fig7:
         CONDA_ENV
     params:
         scenes=" ".join(SCENES),
+        objective="render_time",
     shell:
-        "bvhtune plot roofline --metrics {input.metrics} --objective render_time"
+        "bvhtune plot roofline --metrics {input.metrics} --objective {params.objective}"
         " --scenes {params.scenes} --out {output} > {log} 2>&1"
 
 
 rule fig8:
     """Fig. 8: break-even iterations of the search against the predictors (§5.2.2)."""
     input:
-        metrics=f"{RESULTS}/metrics/predictor_metrics.csv",
-        code=plot_code("break_even"),
+        metrics=artifact_path("predictor_metrics"),
+        code=stage_code("figures", "break_even"),
     output:
         png=report(
-            f"{RESULTS}/figures/fig8.png",
+            figure("fig8")[0],
             caption="../report/fig8.rst",
             category="Figures",
             subcategory="Predictive tuning (§5.2)",
         ),
-        pdf=f"{RESULTS}/figures/fig8.pdf",
+        pdf=figure("fig8")[1],
     log:
         f"{RESULTS}/logs/figures/fig8.log",
     localrule: True
@@ -167,69 +172,49 @@ rule fig8:
         " --out {output} > {log} 2>&1"
 
 
-rule fig9:
-    """Fig. 9: predictor speedups over the search, total time (§5.2.3)."""
-    input:
-        metrics=f"{RESULTS}/metrics/predictor_metrics.csv",
-        code=plot_code("speedup", "converged"),
+use rule fig6 as fig9 with:
     output:
         png=report(
-            f"{RESULTS}/figures/fig9.png",
+            figure("fig9")[0],
             caption="../report/fig9.rst",
             category="Figures",
             subcategory="Predictive tuning (§5.2)",
         ),
-        pdf=f"{RESULTS}/figures/fig9.pdf",
+        pdf=figure("fig9")[1],
     log:
         f"{RESULTS}/logs/figures/fig9.log",
-    localrule: True
-    conda:
-        CONDA_ENV
     params:
-        scenes=" ".join(SCENES),
-    shell:
-        "bvhtune plot speedup --metrics {input.metrics} --objective total_time"
-        " --scenes {params.scenes} --out {output} > {log} 2>&1"
+        objective="total_time",
 
 
-rule fig10:
-    """Fig. 10: predictors against the roofline per scene and camera, total time (§5.2.3)."""
-    input:
-        metrics=f"{RESULTS}/metrics/predictor_metrics.csv",
-        code=plot_code("roofline", "speedup", "converged"),
+use rule fig7 as fig10 with:
     output:
         png=report(
-            f"{RESULTS}/figures/fig10.png",
+            figure("fig10")[0],
             caption="../report/fig10.rst",
             category="Figures",
             subcategory="Predictive tuning (§5.2)",
         ),
-        pdf=f"{RESULTS}/figures/fig10.pdf",
+        pdf=figure("fig10")[1],
     log:
         f"{RESULTS}/logs/figures/fig10.log",
-    localrule: True
-    conda:
-        CONDA_ENV
     params:
-        scenes=" ".join(SCENES),
-    shell:
-        "bvhtune plot roofline --metrics {input.metrics} --objective total_time"
-        " --scenes {params.scenes} --out {output} > {log} 2>&1"
+        objective="total_time",
 
 
 rule previews:
     """Every scene's preview render on one page."""
     input:
-        images=expand(f"{RESULTS}/{{scene}}/preview.png", scene=SCENES),
-        infos=expand(f"{RESULTS}/{{scene}}/scene_info.json", scene=SCENES),
-        code=plot_code("previews"),
+        images=[artifact_path("preview", scene=s) for s in SCENES],
+        infos=[artifact_path("scene_info", scene=s) for s in SCENES],
+        code=stage_code("figures", "previews"),
     output:
         png=report(
-            f"{RESULTS}/figures/previews.png",
+            figure("previews")[0],
             caption="../report/previews.rst",
             category="Scenes",
         ),
-        pdf=f"{RESULTS}/figures/previews.pdf",
+        pdf=figure("previews")[1],
     log:
         f"{RESULTS}/logs/figures/previews.log",
     localrule: True

@@ -5,7 +5,7 @@
 rule resolved_config:
     """The configuration this run used, after defaults (validated against the schema)."""
     output:
-        f"{RESULTS}/config.yaml",
+        artifact_path("resolved_config"),
     log:
         f"{RESULTS}/logs/config.log",
     localrule: True
@@ -18,11 +18,11 @@ rule resolved_config:
 rule summary:
     """Our numbers beside the paper's (§5.1-5.2), machine, versions, configuration."""
     input:
-        metrics=[f"{RESULTS}/metrics/{name}.csv" for name in METRIC_TABLES],
-        evaluation=f"{RESULTS}/evaluation/evaluation.json",
-        scene_info=expand(f"{RESULTS}/{{scene}}/scene_info.json", scene=SCENES),
-        config=f"{RESULTS}/config.yaml",
-        estimate=f"{RESULTS}/runtime_estimate.md",
+        metrics=stage_tables("metrics"),
+        evaluation=artifact_path("evaluation_meta"),
+        scene_info=[artifact_path("scene_info", scene=s) for s in SCENES],
+        config=artifact_path("resolved_config"),
+        estimate=artifact_path("runtime_estimate"),
         benchmarks=[
             *expand(f"{RESULTS}/benchmarks/probe_{{scene}}.tsv", scene=SCENES),
             *[
@@ -33,17 +33,14 @@ rule summary:
             f"{RESULTS}/benchmarks/evaluate.tsv",
         ],
         normalisations=[
-            normalisation_file(reading, stage, name)
+            normalisation_file(reading, name)
             for reading in OTHER_NORMALISATIONS
-            for stage, name in (
-                ("evaluation", "evaluation.json"),
-                ("metrics", "summary.csv"),
-            )
+            for name in ("evaluation_meta", "summary")
         ],
-        code=plot_code("summary", "paper", "previews", style=False),
+        code=stage_code("summary"),
     output:
         report(
-            f"{RESULTS}/summary.md",
+            artifact_path("summary_md"),
             caption="../report/summary.rst",
             category="Summary",
         ),

@@ -7,8 +7,9 @@ rule cameras:
     """The §5.2.1 camera path: N cameras on a spline through the scene's control points."""
     input:
         scene=scene_input,
+        code=stage_code("scene"),
     output:
-        f"{RESULTS}/{{scene}}/cameras.csv",
+        artifact_path("cameras"),
     log:
         f"{RESULTS}/logs/{{scene}}/cameras.log",
     conda:
@@ -26,9 +27,10 @@ rule indicators:
     indicators.camera_normalisation; the evaluation takes its states from here."""
     input:
         scene=scene_input,
-        cameras=f"{RESULTS}/{{scene}}/cameras.csv",
+        cameras=artifact_path("cameras"),
+        code=stage_code("scene"),
     output:
-        f"{RESULTS}/{{scene}}/indicators.csv",
+        artifact_path("indicators"),
     log:
         f"{RESULTS}/logs/{{scene}}/indicators.log",
     conda:
@@ -46,8 +48,9 @@ rule scene_info:
     """Triangles, meshes, lights and materials of the scene as measured (for the summary)."""
     input:
         scene=scene_input,
+        code=stage_code("scene"),
     output:
-        f"{RESULTS}/{{scene}}/scene_info.json",
+        artifact_path("scene_info"),
     log:
         f"{RESULTS}/logs/{{scene}}/scene_info.log",
     conda:
@@ -63,10 +66,11 @@ rule preview:
     """A progressive render of the scene from one camera of its path (§3.1 renderer)."""
     input:
         scene=scene_input,
-        cameras=f"{RESULTS}/{{scene}}/cameras.csv",
+        cameras=artifact_path("cameras"),
+        code=stage_code("preview"),
     output:
-        image=f"{RESULTS}/{{scene}}/preview.png",
-        info=f"{RESULTS}/{{scene}}/preview.json",
+        image=artifact_path("preview"),
+        info=artifact_path("preview_info"),
     log:
         f"{RESULTS}/logs/{{scene}}/preview.log",
     conda:

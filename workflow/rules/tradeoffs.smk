@@ -16,8 +16,14 @@
 # (their own segments).  The figures read only the summary tables.
 
 TRADEOFFS = config["tradeoffs"]
-TRADEOFF_DIR = f"{RESULTS}/tradeoffs"
-TRADEOFF_FIGURES = ["frontier", "hybrid_run", "model_size", "repeats"]
+#: study -> (the figure's name for `bvhtune tradeoff plot`, the summary table it draws)
+TRADEOFF_FIGURES = {
+    "frontier": ("frontier", "frontier_summary"),
+    "hybrid_run": ("hybrid-run", "hybrid_run_summary"),
+    "model_size": ("model-size", "model_size_summary"),
+    "repeats": ("repeats", "repeats_summary"),
+}
+RESULT_WILDCARDS["study"] = list(TRADEOFF_FIGURES)
 #: PNG and PDF of every trade-off figure (for `rule all`)
 TRADEOFF_FIGURE_FILES = [
     path for name in TRADEOFF_FIGURES for path in figure(f"tradeoff_{name}")
@@ -39,12 +45,21 @@ TRADEOFF_OBJECTIVES = {
     )
     for study in ("hybrid", "model_size", "repeats")
 }
-# the evaluation's RBF model (§4.2), as options of `bvhtune tradeoff`
-TRADEOFF_RBF = (
-    f"--rbf-features {EVALUATION['rbf']['features']} --rbf-width {EVALUATION['rbf']['width']}"
-    f" --learning-rate {EVALUATION['rbf']['learning_rate']}"
-    f" --epochs {EVALUATION['rbf']['epochs']} --decay {EVALUATION['rbf']['decay']}"
-    f" --step {EVALUATION['rbf']['step']}"
+
+
+#: what the studies that measure read, and how they name a scene's files (functions, so
+#: that "{scene}" reaches the CLI unexpanded)
+STUDY_INPUT = dict(
+    traces=all_traces(),
+    cameras=[cameras_csv(scene) for scene in SCENES],
+    scenes=[scene_file(scene) for scene in SCENES],
+    code=stage_code("tradeoffs"),
+)
+STUDY_PARAMS = dict(
+    out=lambda wildcards, output: str(Path(output[0]).parent),
+    scene_path=lambda wildcards: scene_file("{scene}"),
+    cameras_path=lambda wildcards: cameras_csv("{scene}"),
+    indicators_path=lambda wildcards: indicators_csv("{scene}"),
 )
 
 # What the schema cannot say: names that must refer to configured things.  A profile in
@@ -71,6 +86,14 @@ if "render_cost" in TRADEOFF_OBJECTIVES["repeats"]:
         "config tradeoffs.repeats.objectives: render_cost is deterministic; repeats only "
         "change timings"
     )
+#: --scenes of each study's figure: the drawing order of its panels
+STUDY_SCENES = {
+    "frontier": f"--scenes {' '.join(SCENES)}",
+    "hybrid_run": "--scenes "
+    + " ".join(s for s in SCENES if s in TRADEOFF_SCENES["hybrid"]),
+    "model_size": "",
+    "repeats": "",
+}
 #: the hybrid run's starts; the warm start learns from the other scenes' baselines
 HYBRID_STARTS = list(TRADEOFFS["hybrid"]["starts"])
 if "warm" in HYBRID_STARTS and len(SCENES) < 2:
@@ -85,14 +108,10 @@ rule tradeoff_hybrid_run:
     """Study 2: the ε-greedy hybrid tuner along each scene's camera path, its models
     trained online from empty and warm-started from the other scenes' baselines."""
     input:
-        traces=all_traces(),
-        cameras=[cameras_csv(scene) for scene in SCENES],
-        indicators=[f"{RESULTS}/{scene}/indicators.csv" for scene in SCENES],
-        scenes=[scene_file(scene) for scene in SCENES],
+        **STUDY_INPUT,
+        indicators=[indicators_csv(scene) for scene in SCENES],
     output:
-        table=f"{TRADEOFF_DIR}/hybrid_run.csv",
-        summary=f"{TRADEOFF_DIR}/hybrid_run_summary.csv",
-        meta=f"{TRADEOFF_DIR}/hybrid_run.json",
+        **artifacts("hybrid_run", "hybrid_run_summary", "hybrid_run_meta"),
     log:
         f"{RESULTS}/logs/tradeoffs/hybrid_run.log",
     benchmark:
@@ -104,13 +123,8 @@ rule tradeoff_hybrid_run:
         **TIMING_RESOURCES,
         timing=1,
     params:
-        traces=traces_dir,
-        out=lambda wildcards, output: str(Path(output[0]).parent),
+        **STUDY_PARAMS,
         cache=CACHE,
-        # functions, so that "{scene}" reaches the CLI unexpanded
-        scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
-        cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
-        indicators_path=lambda wildcards: f"{RESULTS}/{{scene}}/indicators.csv",
         scenes=" ".join(TRADEOFF_SCENES["hybrid"]),
         objectives=" ".join(TRADEOFF_OBJECTIVES["hybrid"]),
         epsilons=" ".join(map(str, TRADEOFFS["epsilons"])),
@@ -118,9 +132,9 @@ rule tradeoff_hybrid_run:
         starts=" ".join(map(str, HYBRID_STARTS)),
         runs=TRADEOFFS["hybrid"]["runs"],
         seed=TRADEOFFS["hybrid"]["seed"],
-        rbf=TRADEOFF_RBF,
+        rbf=rbf_arguments(),
     shell:
-        "bvhtune tradeoff hybrid-run --traces {params.traces}"
+        "bvhtune tradeoff hybrid-run --traces {input.traces}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
         " --indicators '{params.indicators_path}'"
         " --cache {params.cache} --writer tradeoff-hybrid --scenes {params.scenes}"
@@ -134,24 +148,23 @@ rule tradeoff_frontier:
     roofline it reaches, per scene and pooled."""
     input:
         evaluation=[
-            f"{RESULTS}/evaluation/{name}"
-            for name in ("searches.csv", "recommended.csv", "predictions.csv")
+            artifact_path(name)
+            for name in ("searches", "evaluation_recommended", "predictions")
         ],
-        hybrid=f"{TRADEOFF_DIR}/hybrid_run.csv",
+        hybrid=artifact_path("hybrid_run"),
+        code=stage_code("tradeoffs"),
     output:
-        table=f"{TRADEOFF_DIR}/frontier.csv",
-        summary=f"{TRADEOFF_DIR}/frontier_summary.csv",
+        **artifacts("frontier", "frontier_summary"),
     log:
         f"{RESULTS}/logs/tradeoffs/frontier.log",
     conda:
         CONDA_ENV
     params:
-        evaluation=lambda wildcards, input: str(Path(input.evaluation[0]).parent),
         out=lambda wildcards, output: str(Path(output[0]).parent),
         caps=" ".join(map(str, TRADEOFFS["iteration_caps"])),
         epsilons=" ".join(map(str, TRADEOFFS["epsilons"])),
     shell:
-        "bvhtune tradeoff frontier --evaluation {params.evaluation}"
+        "bvhtune tradeoff frontier --evaluation {input.evaluation}"
         " --hybrid-run {input.hybrid} --caps {params.caps} --epsilons {params.epsilons}"
         " --out {params.out} > {log} 2>&1"
 
@@ -160,16 +173,16 @@ rule tradeoff_model_size:
     """Study 3: RBF feature counts and nearest-neighbour table sizes against prediction
     quality, memory and query time, on the evaluation's splits."""
     input:
-        traces=all_traces(),
-        splits=f"{RESULTS}/evaluation/splits.csv",
-        cameras=[cameras_csv(scene) for scene in SCENES],
-        indicators=[f"{RESULTS}/{scene}/indicators.csv" for scene in SCENES],
-        scenes=[scene_file(scene) for scene in SCENES],
+        **STUDY_INPUT,
+        splits=artifact_path("splits"),
+        indicators=[indicators_csv(scene) for scene in SCENES],
     output:
-        table=f"{TRADEOFF_DIR}/model_size.csv",
-        predictions=f"{TRADEOFF_DIR}/model_size_predictions.csv",
-        summary=f"{TRADEOFF_DIR}/model_size_summary.csv",
-        meta=f"{TRADEOFF_DIR}/model_size.json",
+        **artifacts(
+            "model_size",
+            "model_size_predictions",
+            "model_size_summary",
+            "model_size_meta",
+        ),
     log:
         f"{RESULTS}/logs/tradeoffs/model_size.log",
     benchmark:
@@ -181,21 +194,16 @@ rule tradeoff_model_size:
         **TIMING_RESOURCES,
         timing=1,
     params:
-        traces=traces_dir,
-        out=lambda wildcards, output: str(Path(output[0]).parent),
+        **STUDY_PARAMS,
         cache=CACHE,
-        # functions, so that "{scene}" reaches the CLI unexpanded
-        scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
-        cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
-        indicators_path=lambda wildcards: f"{RESULTS}/{{scene}}/indicators.csv",
         objectives=" ".join(TRADEOFF_OBJECTIVES["model_size"]),
         features=" ".join(map(str, TRADEOFFS["model_size"]["rbf_features"])),
         fractions=" ".join(map(str, TRADEOFFS["model_size"]["table_fractions"])),
         seed=TRADEOFFS["model_size"]["seed"],
         ridge=EVALUATION["ridge_alpha"],
-        rbf=TRADEOFF_RBF,
+        rbf=rbf_arguments(),
     shell:
-        "bvhtune tradeoff model-size --traces {params.traces} --splits {input.splits}"
+        "bvhtune tradeoff model-size --traces {input.traces} --splits {input.splits}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
         " --indicators '{params.indicators_path}'"
         " --cache {params.cache} --writer tradeoff-model-size"
@@ -208,16 +216,16 @@ rule tradeoff_repeats:
     """Study 4: the searches' best configurations re-measured with 1, 3, 5 repeats:
     ranking stability against what the repeats cost."""
     input:
-        traces=all_traces(),
-        cameras=[cameras_csv(scene) for scene in SCENES],
-        scenes=[scene_file(scene) for scene in SCENES],
+        **STUDY_INPUT,
     output:
-        raw=f"{TRADEOFF_DIR}/repeats_raw.csv",
-        candidates=f"{TRADEOFF_DIR}/repeats_candidates.csv",
-        stability=f"{TRADEOFF_DIR}/repeats_stability.csv",
-        retest=f"{TRADEOFF_DIR}/repeats_retest.csv",
-        summary=f"{TRADEOFF_DIR}/repeats_summary.csv",
-        meta=f"{TRADEOFF_DIR}/repeats.json",
+        **artifacts(
+            "repeats_raw",
+            "repeats_candidates",
+            "repeats_stability",
+            "repeats_retest",
+            "repeats_summary",
+            "repeats_meta",
+        ),
     log:
         f"{RESULTS}/logs/tradeoffs/repeats.log",
     benchmark:
@@ -229,11 +237,7 @@ rule tradeoff_repeats:
         **TIMING_RESOURCES,
         timing=1,
     params:
-        traces=traces_dir,
-        out=lambda wildcards, output: str(Path(output[0]).parent),
-        # functions, so that "{scene}" reaches the CLI unexpanded
-        scene_path=lambda wildcards: f"{REPO_PATH / config['scene_dir']}/{{scene}}.yaml",
-        cameras_path=lambda wildcards: f"{RESULTS}/{{scene}}/cameras.csv",
+        **STUDY_PARAMS,
         scenes=" ".join(TRADEOFF_SCENES["repeats"]),
         objectives=" ".join(TRADEOFF_OBJECTIVES["repeats"]),
         cameras=TRADEOFFS["repeats"]["cameras_per_scene"],
@@ -242,7 +246,7 @@ rule tradeoff_repeats:
         trials=TRADEOFFS["repeats"]["trials"],
         seed=TRADEOFFS["repeats"]["seed"],
     shell:
-        "bvhtune tradeoff repeats --traces {params.traces}"
+        "bvhtune tradeoff repeats --traces {input.traces}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
         " --scenes {params.scenes} --objectives {params.objectives}"
         " --cameras-per-scene {params.cameras} --top-k {params.top_k}"
@@ -251,41 +255,33 @@ rule tradeoff_repeats:
 
 
 # The figures: each reads its study's summary table and the plotting modules only.
-for _name, _figure, _table in (
-    ("frontier", "frontier", "frontier_summary"),
-    ("hybrid_run", "hybrid-run", "hybrid_run_summary"),
-    ("model_size", "model-size", "model_size_summary"),
-    ("repeats", "repeats", "repeats_summary"),
-):
+wildcard_constraints:
+    study=one_of(TRADEOFF_FIGURES),
 
-    rule:
-        name:
-            f"fig_tradeoff_{_name}"
-        input:
-            table=f"{TRADEOFF_DIR}/{_table}.csv",
-            code=plot_code("tradeoffs"),
-        output:
-            png=report(
-                f"{RESULTS}/figures/tradeoff_{_name}.png",
-                category="Figures",
-                subcategory="Trading speed for accuracy",
-            ),
-            pdf=f"{RESULTS}/figures/tradeoff_{_name}.pdf",
-        log:
-            f"{RESULTS}/logs/figures/tradeoff_{_name}.log",
-        localrule: True
-        conda:
-            CONDA_ENV
-        params:
-            figure=_figure,
-            scenes=(
-                f"--scenes {' '.join(s for s in SCENES if s in TRADEOFF_SCENES['hybrid'])}"
-                if _name == "hybrid_run"
-                else (f"--scenes {' '.join(SCENES)}" if _name == "frontier" else "")
-            ),
-        shell:
-            "bvhtune tradeoff plot {params.figure} --table {input.table} {params.scenes}"
-            " --out {output} > {log} 2>&1"
+
+rule fig_tradeoff:
+    """A trade-off study's figure from its summary table."""
+    input:
+        table=lambda wildcards: artifact_path(TRADEOFF_FIGURES[wildcards.study][1]),
+        code=stage_code("figures", "tradeoffs"),
+    output:
+        png=report(
+            figure("tradeoff_{study}")[0],
+            category="Figures",
+            subcategory="Trading speed for accuracy",
+        ),
+        pdf=figure("tradeoff_{study}")[1],
+    log:
+        f"{RESULTS}/logs/figures/tradeoff_{{study}}.log",
+    localrule: True
+    conda:
+        CONDA_ENV
+    params:
+        figure=lambda wildcards: TRADEOFF_FIGURES[wildcards.study][0],
+        scenes=lambda wildcards: STUDY_SCENES[wildcards.study],
+    shell:
+        "bvhtune tradeoff plot {params.figure} --table {input.table} {params.scenes}"
+        " --out {output} > {log} 2>&1"
 
 
 rule tradeoffs:

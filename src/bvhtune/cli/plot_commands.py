@@ -60,55 +60,54 @@ def _save(fig, args) -> int:
 
 
 def plot_traces(args) -> int:
-    from bvhtune.plots.style import read_table
-    from bvhtune.plots.traces import TRACE_COLUMNS, draw_tuning_traces
+    from bvhtune.contracts import read_table
+    from bvhtune.plots.traces import draw_tuning_traces
 
-    traces = read_table(args.traces, TRACE_COLUMNS)
-    recommended = read_table(args.recommended, TRACE_COLUMNS)
+    traces = read_table(args.traces, "traces")
+    recommended = read_table(args.recommended, "recommended_traces")
     return _save(draw_tuning_traces(traces, recommended, args.scene, args.camera), args)
 
 
 def plot_converged(args) -> int:
-    from bvhtune.plots.converged import CONVERGED_COLUMNS, draw_converged_speedups
-    from bvhtune.plots.style import read_table
+    from bvhtune.plots.converged import draw_converged_speedups
+    from bvhtune.contracts import read_table
 
-    table = read_table(args.converged, CONVERGED_COLUMNS)
+    table = read_table(args.converged, "converged_speedups")
     return _save(draw_converged_speedups(table, args.scenes), args)
 
 
 def plot_example(args) -> int:
-    from bvhtune.plots.example import METRIC_COLUMNS, SEARCH_COLUMNS, draw_example_trace
-    from bvhtune.plots.style import read_table
+    from bvhtune.plots.example import draw_example_trace
+    from bvhtune.contracts import read_table
 
-    searches = read_table(args.searches, SEARCH_COLUMNS)
-    metrics = read_table(args.metrics, METRIC_COLUMNS)
+    searches = read_table(args.searches, "searches")
+    metrics = read_table(args.metrics, "predictor_metrics")
     fig = draw_example_trace(searches, metrics, args.scene, args.objective, args.split,
                              args.camera, args.shade)
     return _save(fig, args)
 
 
 def plot_speedup(args) -> int:
-    from bvhtune.plots.speedup import METRIC_COLUMNS, draw_speedup_over_search
-    from bvhtune.plots.style import read_table
+    from bvhtune.plots.speedup import draw_speedup_over_search
+    from bvhtune.contracts import read_table
 
-    metrics = read_table(args.metrics, METRIC_COLUMNS)
+    metrics = read_table(args.metrics, "predictor_metrics")
     return _save(draw_speedup_over_search(metrics, args.objective, args.scenes), args)
 
 
 def plot_roofline(args) -> int:
     from bvhtune.plots.roofline import draw_roofline_fraction
-    from bvhtune.plots.speedup import METRIC_COLUMNS
-    from bvhtune.plots.style import read_table
+    from bvhtune.contracts import read_table
 
-    metrics = read_table(args.metrics, METRIC_COLUMNS)
+    metrics = read_table(args.metrics, "predictor_metrics")
     return _save(draw_roofline_fraction(metrics, args.objective, args.scenes), args)
 
 
 def plot_break_even(args) -> int:
-    from bvhtune.plots.break_even import METRIC_COLUMNS, draw_break_even
-    from bvhtune.plots.style import read_table
+    from bvhtune.plots.break_even import draw_break_even
+    from bvhtune.contracts import read_table
 
-    metrics = read_table(args.metrics, METRIC_COLUMNS)
+    metrics = read_table(args.metrics, "predictor_metrics")
     return _save(draw_break_even(metrics, args.objective, bins=args.bins), args)
 
 

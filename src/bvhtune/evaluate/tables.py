@@ -31,7 +31,7 @@ def write_table(table, path: str | os.PathLike, name: str | None = None) -> Path
     return contracts.write_table(table, path, name)
 
 
-def read_table(path: str | os.PathLike, name: str | None = None):
-    """Read a table, checked against artifact ``name``'s contract (``None``: any table;
-    :mod:`bvhtune.contracts` names the file and the column)."""
+def read_table(path: str | os.PathLike, name=None):
+    """Read a table, checked against artifact ``name``'s contract (``None``: any table; a
+    list of columns: a table with those; :mod:`bvhtune.contracts` names file and column)."""
     return contracts.read_table(path, name)

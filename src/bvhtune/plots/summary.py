@@ -387,16 +387,10 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
     normalisations, each with ``evaluation/evaluation.json`` and ``metrics/summary.csv``.
     """
     metrics_dir = Path(metrics_dir)
-    summary = read_table(metrics_dir / "summary.csv",
-                         ("objective", "predictor", "scene", "n", "geomean_speedup_over_search",
-                          "geomean_roofline_fraction", "geomean_overhead_reduction",
-                          "break_even_mean", "n_break_even", "n_predictor_better",
-                          "n_parallel"))
-    converged = read_table(metrics_dir / "converged_summary.csv",
-                           ("objective", "scene", "n", "median_speedup"))
-    models = read_table(metrics_dir / "model_summary.csv", ("objective", "predictor"))
-    speedups = read_table(metrics_dir / "converged_speedups.csv",
-                          ("scene", "camera", "objective", "n_iterations"))
+    summary = read_table(metrics_dir / "summary.csv", "summary")
+    converged = read_table(metrics_dir / "converged_summary.csv", "converged_summary")
+    models = read_table(metrics_dir / "model_summary.csv", "model_summary")
+    speedups = read_table(metrics_dir / "converged_speedups.csv", "converged_speedups")
     info = _read_json(Path(evaluation))
     run = run_size(speedups, info)
     config_text = Path(config).read_text() if config else None
@@ -474,9 +468,7 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
         others = []
         for directory in normalisations:
             directory = Path(directory)
-            others.append((read_table(directory / "metrics" / "summary.csv",
-                                      ("objective", "predictor", "scene",
-                                       "geomean_speedup_over_search")),
+            others.append((read_table(directory / "metrics" / "summary.csv", "summary"),
                            _read_json(directory / "evaluation" / "evaluation.json")))
         out += ["## Camera normalisation", "",
                 "The paper gives the camera and target coordinates the range −10 to 10 (Table 2) "
