@@ -28,7 +28,8 @@ with ``artifact_path(...)`` outputs and ``stage_code(...)`` inputs.
 This module imports only the standard library at import time: the workflow imports it
 in Snakemake's own process, which need not have numpy or pandas.
 ``python -m bvhtune.contracts --markdown`` prints the contract section of
-docs/ARCHITECTURE.md (a test keeps the two equal).
+docs/ARCHITECTURE.md and ``--write docs/ARCHITECTURE.md`` updates it (a test keeps the two
+equal).
 """
 
 from __future__ import annotations
@@ -510,6 +511,14 @@ def markdown() -> str:
     return "\n".join(lines) + "\n"
 
 
+def update_markdown(text: str) -> str:
+    """``text`` (docs/ARCHITECTURE.md) with its generated block replaced by :func:`markdown`."""
+    start, end = text.find(MARKDOWN_BEGIN), text.find(MARKDOWN_END)
+    if start < 0 or end < start:
+        raise ValueError(f"no block between {MARKDOWN_BEGIN!r} and {MARKDOWN_END!r}")
+    return text[:start] + markdown() + text[end + len(MARKDOWN_END) + 1:]
+
+
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
@@ -517,8 +526,14 @@ def main(argv: list[str] | None = None) -> int:
                                      description="print the stage contracts")
     parser.add_argument("--markdown", action="store_true",
                         help="the contract section of docs/ARCHITECTURE.md")
+    parser.add_argument("--write", type=Path, metavar="FILE",
+                        help="replace the generated block of FILE (docs/ARCHITECTURE.md)")
     args = parser.parse_args(argv)
-    if args.markdown:
+    if args.write is not None:
+        from bvhtune.atomic import write_text_atomic
+
+        write_text_atomic(args.write, update_markdown(args.write.read_text(encoding="utf-8")))
+    elif args.markdown:
         sys.stdout.write(markdown())
     else:
         for a in REGISTRY.values():
