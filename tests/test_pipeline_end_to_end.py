@@ -28,8 +28,8 @@ PAPER_FIGURES = ("fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10"
 TRADEOFF_FIGURES = ("tradeoff_frontier", "tradeoff_hybrid_run", "tradeoff_model_size",
                     "tradeoff_repeats")
 FIGURES = PAPER_FIGURES + TRADEOFF_FIGURES
-# rule names: fig2 ... previews draw the paper's figures, fig_tradeoff_* the trade studies
-FIGURE_RULES = set(PAPER_FIGURES) | {f"fig_{name}" for name in TRADEOFF_FIGURES} | {"all"}
+# rule names: fig2 ... previews draw the paper's figures, fig_tradeoff the trade studies
+FIGURE_RULES = set(PAPER_FIGURES) | {"fig_tradeoff", "all"}
 
 pytestmark = pytest.mark.slow
 
@@ -269,7 +269,7 @@ DELETIONS = {
     "one trace": (["traces/car/total_time/camera_0003.json"],
                   {"tune_car_0", "collect_traces", "evaluate", "summary"}, {"tune_sponza_0"}),
     "a trade-off table": (["tradeoffs/repeats_summary.csv"],
-                          {"tradeoff_repeats", "fig_tradeoff_repeats"}, {"evaluate"}),
+                          {"tradeoff_repeats", "fig_tradeoff"}, {"evaluate"}),
 }
 
 
@@ -326,6 +326,21 @@ def test_editing_a_plotting_module_reruns_only_what_it_draws(workflow, module, f
     finally:
         path.write_text(original)
     assert workflow.planned_jobs() == set()  # same content again: nothing to do
+
+
+def test_editing_a_metric_module_reruns_the_metrics_and_what_reads_them(workflow):
+    """Issue 13: a rule's outputs depend on the modules that compute them (contracts.STAGES),
+    not only on the plotting modules."""
+    path = workflow.clone / "src" / "bvhtune" / "evaluate" / "metrics.py"
+    original = path.read_text()
+    path.write_text(original + "\n# an edit\n")
+    try:
+        planned = workflow.planned_jobs()
+    finally:
+        path.write_text(original)
+    assert {"metrics", "metrics_normalisation", "fig4", "fig6", "summary"} <= planned, planned
+    assert not {"evaluate", "collect_traces", "cameras", "probe"} & planned, planned
+    assert not any(job.startswith("tune_") for job in planned), planned
 
 
 def test_editing_the_shared_style_reruns_every_figure_and_nothing_else(workflow):

@@ -89,6 +89,17 @@ def _versions() -> dict:
             "scikit-learn": sklearn.__version__}
 
 
+def scene_paths(pattern: str | None, scenes: list[str]) -> dict:
+    """{scene: path} of a path pattern with ``{scene}`` (--scene-path, --cameras-path,
+    --indicators); a pattern without it serves only one scene."""
+    if pattern is None:
+        return {}
+    if "{scene}" not in pattern and len(scenes) > 1:
+        raise UserError(f"the path pattern {pattern!r} must contain {{scene}}: "
+                        f"the traces hold {len(scenes)} scenes")
+    return {s: Path(pattern.replace("{scene}", s)) for s in scenes}
+
+
 def _restate(traces, paths, camera_normalisation):
     """The traces with their states from the scenes' indicator tables (protocol.restate);
     a table that cannot serve is named by its file."""
@@ -122,7 +133,7 @@ def _restate(traces, paths, camera_normalisation):
 def run_evaluate(args) -> int:
     from bvhtune.evaluate.measure import CachedRenderMeasure, trace_settings
     from bvhtune.evaluate.protocol import load_traces, make_splits, run_protocol
-    from bvhtune.atomic import write_json_atomic
+    from bvhtune.tune.store import write_json_atomic
     from bvhtune.contracts import write_table
 
     traces, recommended, paths = _load_traces(args.traces)
@@ -130,12 +141,7 @@ def run_evaluate(args) -> int:
     scenes = sorted(settings)
 
     def paths_for(pattern):
-        if pattern is None:
-            return {}
-        if "{scene}" not in pattern and len(scenes) > 1:
-            raise UserError(f"the path pattern {pattern!r} must contain {{scene}}: "
-                            f"the traces hold {len(scenes)} scenes")
-        return {s: Path(pattern.replace("{scene}", s)) for s in scenes}
+        return scene_paths(pattern, scenes)
 
     measure = CachedRenderMeasure(paths_for(args.scene_path), paths_for(args.cameras_path),
                                   settings, arguments.default_cache(args))

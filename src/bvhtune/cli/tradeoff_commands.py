@@ -31,7 +31,8 @@ import platform
 import sys
 from pathlib import Path
 
-from bvhtune.cli.evaluate_commands import _load_traces, _tables, _traces_text
+from bvhtune.cli.evaluate_commands import (_load_traces, _tables, _traces_text, _versions,
+                                           scene_paths)
 from bvhtune.cli.main import UserError
 from bvhtune.contracts import artifact
 from bvhtune.cli import arguments
@@ -171,26 +172,9 @@ def register(subparsers) -> None:
 # -- helpers --------------------------------------------------------------------------------
 def _environment() -> dict:
     """Machine and versions, and the load when the study ran (timings depend on it)."""
-    import numpy
-    import pandas
-    import scipy
-    import sklearn
-
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
-    return {"python": platform.python_version(), "numpy": numpy.__version__,
-            "scipy": scipy.__version__, "pandas": pandas.__version__,
-            "scikit-learn": sklearn.__version__, "machine": platform.machine(),
-            "processor": platform.processor(), "cpu_count": os.cpu_count(),
-            "load_average": list(load) if load else None}
-
-
-def _paths_for(pattern: str | None, scenes: list[str]) -> dict:
-    if pattern is None:
-        return {}
-    if "{scene}" not in pattern and len(scenes) > 1:
-        raise UserError(f"the path pattern {pattern!r} must contain {{scene}}: "
-                        f"the traces hold {len(scenes)} scenes")
-    return {s: Path(pattern.replace("{scene}", s)) for s in scenes}
+    return {**_versions(), "machine": platform.machine(), "processor": platform.processor(),
+            "cpu_count": os.cpu_count(), "load_average": list(load) if load else None}
 
 
 def _load(args):
@@ -202,7 +186,7 @@ def _load(args):
         from bvhtune.cli.evaluate_commands import _restate
 
         scenes = sorted(set(traces["scene"].astype(str)))
-        traces, _ = _restate(traces, _paths_for(args.indicators, scenes), None)
+        traces, _ = _restate(traces, scene_paths(args.indicators, scenes), None)
     return traces, recommended, trace_settings(paths)
 
 
@@ -210,14 +194,14 @@ def _cached_measure(args, settings):
     from bvhtune.evaluate.measure import CachedRenderMeasure
 
     scenes = sorted(settings)
-    return CachedRenderMeasure(_paths_for(args.scene_path, scenes),
-                               _paths_for(args.cameras_path, scenes), settings,
+    return CachedRenderMeasure(scene_paths(args.scene_path, scenes),
+                               scene_paths(args.cameras_path, scenes), settings,
                                arguments.default_cache(args),
                                writer=args.writer)
 
 
 def _write_json(path: Path, document: dict) -> None:
-    from bvhtune.atomic import write_json_atomic
+    from bvhtune.tune.store import write_json_atomic
 
     write_json_atomic(path, document)
 
@@ -356,8 +340,8 @@ def run_repeats(args) -> int:
 
     traces, _, settings = _load(args)
     scenes = sorted(settings)
-    measure = _SessionMeasure(_paths_for(args.scene_path, scenes),
-                              _paths_for(args.cameras_path, scenes), settings)
+    measure = _SessionMeasure(scene_paths(args.scene_path, scenes),
+                              scene_paths(args.cameras_path, scenes), settings)
     environment_before = _environment()
     raw, candidates = measure_repeats(traces, measure, scenes=args.scenes,
                                       cameras_per_scene=args.cameras_per_scene,
