@@ -102,6 +102,15 @@ def test_uv_seams_are_separate_vertices():
     assert at[(1.0, 1.0, 0.0)] == {(1.0, 1.0), (0.0, 1.0)}
 
 
+@pytest.mark.parametrize("written", ["mask.png", "MASK.PNG", "sub\\Mask.png",
+                                     "C:\\Users\\someone\\mask.png"])
+def test_texture_files_as_exporters_write_them_are_found(written):
+    from bvhtune.scene.loader import _find_texture
+
+    assert _find_texture(DATA, written) == DATA / "mask.png"
+    assert _find_texture(DATA, "no_such_texture.png") is None
+
+
 def test_map_kd_replaces_kd_and_map_d_reads_alpha_or_luminance():
     scene = load_scene(DATA / "textured_quad.obj")
     (quad,) = scene.materials

@@ -20,7 +20,12 @@ Definitions used here (``d`` = bounding-box diagonal, ``a_i`` = area of triangle
 ``vertical_fov``       vertical field of view, degrees
 ``diffuse_ratio``      area-weighted mean of each surface's diffuse share
                        (:func:`bvhtune.scene.model.diffuse_fraction`: 1 diffuse and
-                       emissive, 0 mirror and dielectric, sqrt(alpha_x alpha_y) glossy)
+                       emissive, 0 mirror and dielectric, sqrt(alpha_x alpha_y) glossy).
+                       Textured albedo: a ``map_Kd`` material's kind is decided
+                       with the map's mean linear colour in place of ``Kd``
+                       (:mod:`bvhtune.scene.loader`), so a dark ``Kd`` beside a
+                       bright map is diffuse, not glossy.  Cut-outs do not change the
+                       area weights: the indicator stays a property of the geometry
 ``extent``             ``d``
 ``total_area``         sum a_i / d^2
 ``light_area``         sum of a_i over emissive triangles / d^2

@@ -87,7 +87,8 @@ Decisions the paper leaves open:
 * **Textures** (``map_Kd``, ``map_d``; read by Pillow: PNG, JPEG, TGA, ...; the texel
   conventions are in :mod:`bvhtune.scene.textures`).  A texture file is found relative to
   the MTL file, with ``\\`` read as ``/`` and, failing an exact match, a case-insensitive
-  one (exports from Windows).  ``map_Kd`` *replaces* ``Kd`` (as Blender's and most
+  one, then the bare file name next to the MTL (exports from Windows, or with the author's
+  absolute paths).  ``map_Kd`` *replaces* ``Kd`` (as Blender's and most
   renderers' importers do; the specification multiplies the two, but exporters write
   ``Kd 0 0 0`` or arbitrary values beside a map): the map's mean linear colour stands in
   for ``Kd`` in the rules below, and a diffuse or emissive material samples the map by
@@ -455,13 +456,19 @@ def _mtl_texture_statements(obj_data: bytes, obj_path: Path) -> dict[str, dict]:
 
 def _find_texture(directory: Path, name: str) -> Path | None:
     """``name`` relative to ``directory``: as written with ``\\`` read as ``/``, else
-    matched case-insensitively part by part; None when it is not there."""
+    matched case-insensitively part by part, else its bare file name in ``directory``
+    (exports that wrote the author's absolute paths); None when it is not there."""
     relative = Path(name.replace("\\", "/"))
     exact = relative if relative.is_absolute() else directory / relative
     if exact.is_file():
         return exact
-    if relative.is_absolute():
-        return None
+    found = None if relative.is_absolute() else _find_case_insensitive(directory, relative)
+    if found is None and len(relative.parts) > 1:
+        found = _find_case_insensitive(directory, Path(relative.name))
+    return found
+
+
+def _find_case_insensitive(directory: Path, relative: Path) -> Path | None:
     here = directory
     for part in relative.parts:
         try:
