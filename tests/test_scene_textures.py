@@ -275,3 +275,27 @@ def test_render_counts_skipped_hits_and_lights_the_wall_through_the_cut(tmp_path
     # the left half is the opaque leaf, the right half the wall seen through the cut
     assert image[:, 1:7].mean() > 0 and image[:, 9:15].mean() > 0
     assert not np.allclose(image[:, 1:7].mean(), image[:, 9:15].mean())
+
+
+def test_imfchan_ignored_options_and_unused_colour_maps_are_reported(tmp_path):
+    for name in ("mask.png", "quadrants.png"):
+        shutil.copy(DATA / name, tmp_path / name)
+    (tmp_path / "options.obj").write_text(
+        (DATA / "masked_quads.obj").read_text().replace("masked_quads.mtl", "options.mtl")
+        .replace("usemtl wall", "usemtl chrome"))
+    (tmp_path / "options.mtl").write_text(
+        "newmtl leaf\nKd 0.5 0.5 0.5\nmap_d -imfchan r -s 2 2 1 mask.png\n"
+        "newmtl chrome\nKd 0 0 0\nKs 1 1 1\nillum 3\nmap_Kd -clamp off quadrants.png\n")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scene = load_scene(tmp_path / "options.obj")
+    messages = [str(w.message) for w in caught if issubclass(w.category, SceneWarning)]
+    assert len(messages) == 2, messages
+    assert any("options.mtl: texture options -s are not supported and were ignored" in m
+               for m in messages)   # -imfchan is honoured and -clamp off is the default
+    assert any("1 material (chrome) has map_Kd but is glossy, a mirror or glass" in m
+               for m in messages)
+    leaf = scene.materials[scene.material_index("leaf")]
+    assert leaf.alpha_texture.channel == "r" and leaf.alpha_texture.coverage == 1.0
+    chrome = scene.materials[scene.material_index("chrome")]
+    assert chrome.kind == "specular" and chrome.texture is None
