@@ -16,6 +16,7 @@ from bvhtune.tune.baseline import camera_seed, run_baseline, search_camera, trac
 from bvhtune.tune.nelder_mead import NelderMeadTuner
 from bvhtune.tune.reduced import (FRONTIER_ROW_COLUMNS, METRIC_COLUMNS, ReducedTuner,
                                   reduced_frontier_rows, reduced_metrics,
+                                  reduced_summary_lines,
                                   reduced_table, reduced_trace_path, run_reduced,
                                   search_reduced, summarise_reduced)
 from bvhtune.tune.store import MeasurementSettings, TraceFileError, iter_trace_files
@@ -116,6 +117,8 @@ def test_run_reduced_writes_trace_files_the_tables_read(box, tmp_path):
         assert m.full_iterations_to_target <= ITERATIONS
     summary = summarise_reduced(metrics)
     assert set(summary["scene"]) == {"box", "all"}
+    (line,) = reduced_summary_lines(summary)
+    assert line.startswith("- render_cost, top 2: ") and "of 2 searches" in line
 
     # on the trade-off frontier, against the full search's roofline
     points = reduced_frontier_rows(traces, recommended, full, full_rec, caps=[10])

@@ -241,6 +241,23 @@ def test_scene_sensitivity_on_the_box(study):
     assert list(top["S2"]) == sorted(path_pairs["S2"], reverse=True)[:2]
 
 
+def test_the_gain_target_sees_only_improvements_over_the_recommended(study):
+    samples, _ = study
+    data = surrogate_samples(samples, "render_cost")
+    # the recommended configuration's own value on each sample's camera
+    rec = samples[samples["trajectory"] == -1].set_index("camera")["value"]
+    assert np.array_equal(data["recommended_value"], rec.loc[data["camera"]].to_numpy())
+    result = scene_sensitivity(samples, objectives=["render_cost"], target="gain",
+                               base_samples=64, n_estimators=30)
+    assert set(result.indices["target"]) == {"gain"}
+    with pytest.raises(ValueError, match="target"):
+        scene_sensitivity(samples, objectives=["render_cost"], target="ratio")
+    # where nothing beats the recommended configuration the model is constant: no input
+    # carries variance (rather than SALib's 0 / 0)
+    indices, pairs = sobol_on_model(lambda x: np.zeros(len(x)), NAMES, base_samples=16)
+    assert (indices[["S1", "ST"]] == 0).all().all() and (pairs["S2"] == 0).all()
+
+
 def test_surrogate_samples_are_one_per_camera_and_configuration(study):
     samples, _ = study
     both = pd.concat([samples, samples], ignore_index=True)    # e.g. two objectives' rows

@@ -71,6 +71,7 @@ __all__ = [
     "SURROGATE_COLUMNS",
     "TOP_SET_COLUMNS",
     "SensitivityResult",
+    "TARGETS",
     "fit_surrogate",
     "path_changes",
     "rank_parameters",
@@ -89,6 +90,10 @@ DEFAULT_BASE_SAMPLES = 1024
 DEFAULT_R2_THRESHOLD = 0.5
 #: the parameters carrying this share of the total-order variance "matter" (issue 18)
 DEFAULT_SHARE = 0.9
+#: what the surrogate learns: ``log`` the log of the value, ``value`` the value itself,
+#: ``gain`` the log of min(value / recommended value, 1) on the sample's camera (the
+#: improvement over Embree's recommended configuration, zero where there is none)
+TARGETS = ("log", "value", "gain")
 #: the whole path: the camera is a Sobol input
 PATH = "path"
 CAMERA = "camera"
@@ -151,9 +156,17 @@ def sobol_on_model(predict, names: Sequence[str], *, base_samples: int = DEFAULT
                        seed, second_order)
     inputs = points if transform is None else transform(points)
     y = np.asarray(predict(inputs), dtype=np.float64)
-    result = sobol_analyze.analyze(problem, y, calc_second_order=second_order,
-                                   num_resamples=num_resamples, conf_level=conf_level,
-                                   seed=_bootstrap_seed(seed))
+    if np.ptp(y) == 0:
+        # a constant model (e.g. the gain target where nothing beats the recommended
+        # configuration): no input carries variance; SALib would divide 0 by 0
+        d = len(names)
+        zero = np.zeros(d)
+        result = {"S1": zero, "S1_conf": zero, "ST": zero, "ST_conf": zero,
+                  "S2": np.zeros((d, d)), "S2_conf": np.zeros((d, d))}
+    else:
+        result = sobol_analyze.analyze(problem, y, calc_second_order=second_order,
+                                       num_resamples=num_resamples, conf_level=conf_level,
+                                       seed=_bootstrap_seed(seed))
     indices = pd.DataFrame({"parameter": names, "S1": result["S1"],
                             "S1_conf": result["S1_conf"], "ST": result["ST"],
                             "ST_conf": result["ST_conf"]})
@@ -230,7 +243,8 @@ def surrogate_samples(samples: pd.DataFrame, objective: str) -> pd.DataFrame:
 
     ``value`` is the objective's value, averaged over repeated measurements; an infeasible
     configuration takes the recommended configuration's value on that camera (found
-    among the samples; a camera without it keeps its infeasible rows out).
+    among the samples; a camera without it keeps its infeasible rows out), which is also
+    given as ``recommended_value``.
     """
     needed = ["scene", "camera", *PARAMETER_NAMES, "feasible", "build_s", "render_s",
               "node_visits", "triangle_tests", "rays"]
@@ -261,6 +275,7 @@ def surrogate_samples(samples: pd.DataFrame, objective: str) -> pd.DataFrame:
     fallback = [rec.get((s, c), np.nan) for s, c in zip(out["scene"], out["camera"])]
     out["value"] = np.where(infeasible, fallback, out["value"])
     out["infeasible"] = infeasible
+    out["recommended_value"] = fallback
     out = out[np.isfinite(out["value"])].reset_index(drop=True)
     coords = np.stack([points[k] for k in out["config_key"]]) if len(out) else \
         np.empty((0, DIMENSION))
@@ -302,8 +317,8 @@ def scene_sensitivity(
     names to camera indices (e.g. :func:`bvhtune.tune.sensitivity.path_cameras`); the
     whole path (``position = "path"``, the camera a Sobol input) is always analysed.
     """
-    if target not in ("log", "value"):
-        raise ValueError(f"target must be 'log' or 'value', got {target!r}")
+    if target not in TARGETS:
+        raise ValueError(f"target must be one of {', '.join(TARGETS)}, got {target!r}")
     if not 0.0 < share <= 1.0:
         raise ValueError(f"share must be in (0, 1], got {share!r}")
     positions = dict(positions or {})
@@ -324,11 +339,18 @@ def scene_sensitivity(
 def _scene_objective(parts, scene, objective, g, positions, base_samples, seed, r2_threshold,
                      target, n_estimators, folds) -> None:
     values = g["value"].to_numpy(dtype=np.float64)
-    if target == "log":
+    if target in ("log", "gain"):
         if np.any(values <= 0):
-            raise ValueError(f"scene {scene!r}, objective {objective!r}: the log target "
+            raise ValueError(f"scene {scene!r}, objective {objective!r}: the {target} target "
                              f"needs positive values; use target='value'")
         values = np.log(values)
+    if target == "gain":
+        # only what beats the recommended configuration: a parameter that can only make
+        # things worse (e.g. maxDepth too shallow) carries no variance here
+        rec = g["recommended_value"].to_numpy(dtype=np.float64)
+        keep = np.isfinite(rec) & (rec > 0)
+        g, values, rec = g[keep], values[keep], rec[keep]
+        values = np.minimum(values - np.log(rec), 0.0)
     cameras = np.sort(g["camera"].unique())
     X = np.column_stack([g[[f"u_{n}" for n in PARAMETER_NAMES]].to_numpy(np.float64),
                          g["camera"].to_numpy(np.float64)])
@@ -376,7 +398,7 @@ def top_sets(indices: pd.DataFrame, share: float = DEFAULT_SHARE) -> pd.DataFram
     keys = ["scene", "objective", "position", "camera"]
     for key, g in indices.groupby(keys, sort=True, dropna=False):
         g = g[g["parameter"].isin(PARAMETER_NAMES)]
-        st = np.clip(g["ST"].to_numpy(dtype=np.float64), 0.0, None)
+        st = np.clip(np.nan_to_num(g["ST"].to_numpy(dtype=np.float64)), 0.0, None)
         order = sorted(range(len(g)), key=lambda i: (-st[i], PARAMETER_NAMES.index(
             g["parameter"].iloc[i])))
         total = st.sum()

@@ -61,6 +61,7 @@ __all__ = [
     "ReducedTuner",
     "reduced_frontier_rows",
     "reduced_metrics",
+    "reduced_summary_lines",
     "reduced_table",
     "reduced_trace_path",
     "run_reduced",
@@ -421,3 +422,21 @@ def reduced_frontier_rows(reduced: pd.DataFrame, reduced_recommended: pd.DataFra
                              "roofline_fraction": roof / b, "overhead": c / (n * roof) - 1.0,
                              "overhead_s": c - n * roof})
     return pd.DataFrame(rows, columns=list(FRONTIER_ROW_COLUMNS))
+
+
+def reduced_summary_lines(summary: pd.DataFrame, target: float = DEFAULT_TARGET) -> list[str]:
+    """Markdown bullet lines for the closing note, from :func:`summarise_reduced` (the
+    pooled rows, ``scene = "all"``): per objective and k, whether the reduced searches
+    reach ``target`` of the full search's best and in how many iterations, beside the
+    full search's, and the final fraction of the full roofline."""
+    lines = []
+    pooled = summary[summary["scene"] == "all"].sort_values(["objective", "k"])
+    for r in pooled.itertuples(index=False):
+        reached = (f"median {r.median_iterations_to_target:.0f} iterations"
+                   if np.isfinite(r.median_iterations_to_target) else "never")
+        lines.append(
+            f"- {r.objective}, top {r.k}: {r.reached_share:.0%} of {r.cameras} searches reach "
+            f"{target:.0%} of the full search's best ({reached}; the full search: median "
+            f"{r.median_full_iterations_to_target:.0f}); final fraction of the full roofline "
+            f"{r.geomean_final_roofline_fraction:.1%} (geometric mean)")
+    return lines
