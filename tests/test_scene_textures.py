@@ -299,3 +299,67 @@ def test_imfchan_ignored_options_and_unused_colour_maps_are_reported(tmp_path):
     assert leaf.alpha_texture.channel == "r" and leaf.alpha_texture.coverage == 1.0
     chrome = scene.materials[scene.material_index("chrome")]
     assert chrome.kind == "specular" and chrome.texture is None
+
+
+def _numpy_mask_alpha(mask_values, s, t):
+    """Bilinear, repeat-wrapped lookup written independently of the kernels (numpy)."""
+    h, w = mask_values.shape
+    x = s * w - 0.5
+    y = (1.0 - t) * h - 0.5
+    x0, y0 = np.floor(x), np.floor(y)
+    fx, fy = x - x0, y - y0
+    i0, j0 = x0.astype(np.int64) % w, y0.astype(np.int64) % h
+    i1, j1 = (i0 + 1) % w, (j0 + 1) % h
+    top = mask_values[j0, i0] + fx * (mask_values[j0, i1] - mask_values[j0, i0])
+    bottom = mask_values[j1, i0] + fx * (mask_values[j1, i1] - mask_values[j1, i0])
+    return top + fy * (bottom - top)
+
+
+@pytest.mark.parametrize("config", CONFIGS, ids=["default", "bvh4-leaf4", "bvh8-compact", "robust"])
+def test_cut_outs_on_every_triangle_of_a_real_mesh_match_brute_force(config):
+    from bvhtune.bvh.traverse import make_alpha_mask
+
+    scene = quiet_load(Path(__file__).resolve().parents[1] / "scenes" / "meshes"
+                       / "CornellBox-Original.obj")
+    rng = np.random.default_rng(11)
+    uvs = rng.uniform(-2.0, 3.0, (len(scene.vertices), 2)).astype(np.float32)
+    codes = rng.integers(0, 256, (3, 5)).astype(np.uint8)       # a 5 x 3 random mask
+    texels = np.zeros((3, 5, 4), np.uint8)
+    texels[..., 3] = codes
+    mask = make_alpha_mask(np.zeros(scene.num_triangles, np.int32), uvs, texels, [0], [5], [3])
+    lo, hi = scene.bounds
+    n = 2000
+    origins = lo + (hi - lo) * rng.uniform(0.05, 0.95, (n, 3))
+    directions = rng.normal(size=(n, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    tmax = 0.4 * scene.diagonal
+    bvh = build_bvh(scene.vertices, scene.triangles, config)
+    closest = trace_closest(bvh, origins, directions, alpha=mask)
+    shadow = trace_any(bvh, origins, directions, 0.0, tmax, alpha=mask)
+
+    tri = scene.vertices.astype(np.float64)[scene.triangles]
+    corner_uv = uvs.astype(np.float64)[scene.triangles]          # (T, 3, 2)
+    values = codes.astype(np.float64) / 255.0
+    want_prim = np.full(n, -1)
+    want_t = np.full(n, np.inf)
+    want_hit = np.zeros(n, bool)
+    for i, (o, d) in enumerate(zip(origins, directions)):
+        t, u, v = (_watertight_all if config.robust else _moller_trumbore_all)(tri, o, d)
+        w = 1.0 - u - v
+        s_coord = w * corner_uv[:, 0, 0] + u * corner_uv[:, 1, 0] + v * corner_uv[:, 2, 0]
+        t_coord = w * corner_uv[:, 0, 1] + u * corner_uv[:, 1, 1] + v * corner_uv[:, 2, 1]
+        finite = np.isfinite(t) & (t > 0)
+        kept = np.zeros(len(t), bool)
+        kept[finite] = _numpy_mask_alpha(values, s_coord[finite], t_coord[finite]) >= 0.5
+        t = np.where(kept, t, np.inf)
+        if np.isfinite(t.min()):
+            want_prim[i] = int(np.flatnonzero(t == t.min())[0])
+            want_t[i] = t.min()
+        want_hit[i] = bool(np.any(t < tmax))
+    np.testing.assert_array_equal(closest["prim"], want_prim)
+    np.testing.assert_allclose(closest["t"][want_prim >= 0], want_t[want_prim >= 0], rtol=1e-12)
+    np.testing.assert_array_equal(shadow["hit"], want_hit)
+    assert closest["alpha_skipped"] > 0 and shadow["alpha_skipped"] > 0
+    # every skipped hit was an alpha test; any hit stops at its first kept candidate
+    assert closest["alpha_tests"] > closest["alpha_skipped"]
+    assert shadow["alpha_tests"] - shadow["alpha_skipped"] == int(want_hit.sum())
