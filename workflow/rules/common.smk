@@ -332,14 +332,23 @@ def tune_out_dir(wildcards, output):
     return str(Path(output[0]).parents[3])
 
 
+#: the profile's evaluation.rbf keys -> the options of bvhtune.cli.arguments.add_rbf_arguments
+RBF_OPTIONS = {
+    "features": "--rbf-features",
+    "width": "--rbf-width",
+    "learning_rate": "--learning-rate",
+    "epochs": "--epochs",
+    "decay": "--decay",
+    "step": "--step",
+}
+
+
 def rbf_arguments():
     """The evaluation's RBF model (§4.2) as options of `bvhtune evaluate` and `bvhtune
-    tradeoff` (the profile's evaluation.rbf keys -> bvhtune.cli.arguments' options)."""
+    tradeoff`; a key the profile leaves out is the estimator's default (get_params)."""
     rbf = EVALUATION["rbf"]
-    return (
-        f"--rbf-features {rbf['features']} --rbf-width {rbf['width']}"
-        f" --learning-rate {rbf['learning_rate']} --epochs {rbf['epochs']}"
-        f" --decay {rbf['decay']} --step {rbf['step']}"
+    return " ".join(
+        f"{option} {rbf[key]}" for key, option in RBF_OPTIONS.items() if key in rbf
     )
 
 

@@ -158,11 +158,12 @@ properties:
         additionalProperties: false
         default: {}
         properties:
-          features: {type: integer, minimum: 1, default: 100, description: "§4.2: 100"}
-          width: {type: number, exclusiveMinimum: 0, default: 1.0, description: "§4.2: 1"}
-          learning_rate: {type: number, exclusiveMinimum: 0, default: 0.5}
-          epochs: {type: integer, minimum: 1, default: 20}
-          decay: {type: number, minimum: 0, default: 0.2}
+          # no defaults here: an option left out is RBFGreedyGQ's own default
+          features: {type: integer, minimum: 1, description: "§4.2: 100"}
+          width: {type: number, exclusiveMinimum: 0, description: "§4.2: 1"}
+          learning_rate: {type: number, exclusiveMinimum: 0}
+          epochs: {type: integer, minimum: 1}
+          decay: {type: number, minimum: 0}
           step:
             description: >
               the Greedy-GQ step: normalised, α/(ε + ||φ||²), or bounded, the paper's
@@ -170,7 +171,6 @@ properties:
               learning_rate (α), epochs and decay this reproduction's choice (the paper
               gives neither α nor a number of passes)
             enum: [normalised, bounded]
-            default: normalised
           also_step:
             description: >
               also evaluate, in the same pass, an RBF model with this step rule
