@@ -82,6 +82,14 @@ def test_jpeg_reads_within_one_code():
     assert np.abs(png - jpg).max() <= 3   # JPEG is lossy; the quadrants are still there
 
 
+def test_palette_and_16_bit_images_read_as_8_bit_rgba():
+    # a voxel export's palette texture, and a 16-bit greyscale map scaled rather than clipped
+    np.testing.assert_array_equal(read_texture(DATA / "palette.png").texels,
+                                  [[[255, 0, 0, 255], [0, 0, 255, 255]]])
+    np.testing.assert_array_equal(read_texture(DATA / "grey16.png").texels,
+                                  [[[0, 0, 0, 255], [255, 255, 255, 255]]])
+
+
 def test_alpha_mask_bilinear_edge_at_half():
     mask = read_texture(DATA / "mask.png", "m")
     s = np.array([0.02, 0.25, 0.49, 0.51, 0.75, 0.98])

@@ -16,6 +16,8 @@ Images (row 0 is the image's top):
 * ``mask_grey.tga``: the same mask as a greyscale TGA without alpha (map_d reads its
   luminance, the MTL specification's default);
 * ``white.png``: 2 x 2 white;
+* ``palette.png``: 2 x 1 palette image (mode P, as voxel exports write), red then blue;
+* ``grey16.png``: 2 x 1 16-bit greyscale, 0 and 65535;
 * ``unreadable.png``: not an image.
 
 OBJ/MTL files:
@@ -70,6 +72,11 @@ def images() -> None:
     Image.fromarray(mask, "RGBA").save(HERE / "mask.png")
     Image.fromarray(mask[..., 3].copy(), "L").save(HERE / "mask_grey.tga")
     Image.fromarray(np.full((2, 2, 3), 255, np.uint8), "RGB").save(HERE / "white.png")
+    palette = Image.new("P", (2, 1))
+    palette.putpalette([255, 0, 0, 0, 0, 255] + [0] * (256 * 3 - 6))
+    palette.putpixel((1, 0), 1)
+    palette.save(HERE / "palette.png")
+    Image.fromarray(np.array([[0, 65535]], np.uint16)).save(HERE / "grey16.png")
     (HERE / "unreadable.png").write_bytes(b"this is not a PNG file\n")
 
 
