@@ -318,39 +318,32 @@ def test_deleting_a_figure_reruns_only_that_figure(workflow):
     ("paper.py", {"summary"}),
 ])
 def test_editing_a_plotting_module_reruns_only_what_it_draws(workflow, module, figures):
-    path = workflow.clone / "src" / "bvhtune" / "plots" / module
+    assert _planned_after_editing(workflow, f"plots/{module}") == figures | {"all"}
+    assert workflow.planned_jobs() == set()  # same content again: nothing to do
+
+
+def _planned_after_editing(workflow, module: str) -> set:
+    """The jobs planned while ``src/bvhtune/<module>`` has an edit (undone afterwards)."""
+    path = workflow.clone / "src" / "bvhtune" / module
     original = path.read_text()
     path.write_text(original + "\n# an edit\n")
     try:
-        assert workflow.planned_jobs() == figures | {"all"}
+        return workflow.planned_jobs()
     finally:
         path.write_text(original)
-    assert workflow.planned_jobs() == set()  # same content again: nothing to do
 
 
 def test_editing_a_metric_module_reruns_the_metrics_and_what_reads_them(workflow):
     """Issue 13: a rule's outputs depend on the modules that compute them (contracts.STAGES),
     not only on the plotting modules."""
-    path = workflow.clone / "src" / "bvhtune" / "evaluate" / "metrics.py"
-    original = path.read_text()
-    path.write_text(original + "\n# an edit\n")
-    try:
-        planned = workflow.planned_jobs()
-    finally:
-        path.write_text(original)
+    planned = _planned_after_editing(workflow, "evaluate/metrics.py")
     assert {"metrics", "metrics_normalisation", "fig4", "fig6", "summary"} <= planned, planned
     assert not {"evaluate", "collect_traces", "cameras", "probe"} & planned, planned
     assert not any(job.startswith("tune_") for job in planned), planned
 
 
 def test_editing_the_shared_style_reruns_every_figure_and_nothing_else(workflow):
-    module = workflow.clone / "src" / "bvhtune" / "plots" / "style.py"
-    original = module.read_text()
-    module.write_text(original + "\n# an edit\n")
-    try:
-        planned = workflow.planned_jobs()
-    finally:
-        module.write_text(original)
+    planned = _planned_after_editing(workflow, "plots/style.py")
     assert planned == FIGURE_RULES  # no baseline, no evaluation, no summary
 
 

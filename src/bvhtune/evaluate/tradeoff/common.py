@@ -44,6 +44,7 @@ from typing import Iterable, Sequence
 import numpy as np
 import pandas as pd
 
+from bvhtune.contracts import require
 from bvhtune.evaluate.protocol import objective_values
 
 __all__ = [
@@ -123,9 +124,7 @@ def search_frames(searches: pd.DataFrame, recommended: pd.DataFrame) -> pd.DataF
     feasible), ``recommended_value`` (t_rec).
     """
     needed = ["scene", "camera", "objective", "iteration", "feasible", "value"]
-    missing = [c for c in needed if c not in searches.columns]
-    if missing:
-        raise ValueError(f"the search table lacks the column(s) {missing}")
+    require(searches, needed, "search")
     s = searches.loc[:, needed].copy()
     s["scene"] = s["scene"].astype(str)
     s["camera"] = s["camera"].astype(int)

@@ -42,6 +42,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
+from bvhtune.contracts import require
 from bvhtune.evaluate.metrics import geometric_mean
 from bvhtune.evaluate.tradeoff.common import (
     KEY,
@@ -98,9 +99,7 @@ def frontier_rows(searches: pd.DataFrame, recommended: pd.DataFrame,
     frames = search_frames(searches, recommended)
     frames = frames[np.isfinite(frames["roofline_value"])]
     needed = ["scene", "split", "camera", "objective", "predictor", "feasible", "value"]
-    missing = [c for c in needed if c not in predictions.columns]
-    if missing:
-        raise ValueError(f"the prediction table lacks the column(s) {missing}")
+    require(predictions, needed, "prediction")
     p = predictions.loc[:, needed].copy()
     p["scene"] = p["scene"].astype(str)
     p["camera"] = p["camera"].astype(int)
@@ -157,9 +156,7 @@ def frontier_rows(searches: pd.DataFrame, recommended: pd.DataFrame,
 
     # the real run of study 2
     if hybrid_run is not None and len(hybrid_run):
-        missing = [c for c in HYBRID_RUN_COLUMNS if c not in hybrid_run.columns]
-        if missing:
-            raise ValueError(f"the hybrid-run table lacks the column(s) {missing}")
+        require(hybrid_run, HYBRID_RUN_COLUMNS, "hybrid-run")
         run = hybrid_run.loc[:, list(HYBRID_RUN_COLUMNS)].copy()
         run["scene"] = run["scene"].astype(str)
         run["camera"] = run["camera"].astype(int)
@@ -206,9 +203,7 @@ def summarise_frontier(frontier: pd.DataFrame) -> pd.DataFrame:
     scene, plus the scenes pooled (``scene = "all"``): geometric means of the roofline
     fraction and of ``1 + overhead`` (minus one), medians, and the mean overhead seconds
     per camera.  Runs of the real hybrid tuner are pooled."""
-    missing = [c for c in FRONTIER_COLUMNS if c not in frontier.columns]
-    if missing:
-        raise ValueError(f"the frontier table lacks the column(s) {missing}")
+    require(frontier, FRONTIER_COLUMNS, "frontier")
     keys = [*SUMMARY_KEYS, "objective"]
     groups = [((*k[:-1], k[-1]), g) for k, g in
               frontier.groupby([*keys, "scene"], sort=True, dropna=False)]
