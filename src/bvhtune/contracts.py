@@ -274,10 +274,10 @@ def read_table(file: str | os.PathLike, name: str | Iterable[str] | None = None)
     import pandas as pd
 
     file = Path(file)
-    if not file.is_file():
-        raise FileNotFoundError(f"table not found: {file}")
     try:
         table = pd.read_csv(file)
+    except (FileNotFoundError, IsADirectoryError):
+        raise FileNotFoundError(f"table not found: {file}") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise ContractError(f"{file}: not a readable CSV table ({exc})") from None
     if isinstance(name, str):
@@ -467,16 +467,19 @@ for _item in (
              doc="repeats against ranking stability and cost"),
     Artifact("repeats_meta", "tradeoffs/repeats.json", "tradeoffs", kind="json",
              doc="the repeats study's parameters"),
-    # figures and the summary
-    Artifact("figure", "figures/{figure}.{ext}", "figures", kind="figure",
-             doc="a figure (PNG and PDF): fig2, fig4-fig10, previews, tradeoff_<study>"),
-    Artifact("summary_md", "summary.md", "summary", kind="text",
-             doc="our numbers beside the paper's, machine, versions, configuration"),
-    Artifact("resolved_config", "config.yaml", "summary", kind="text",
-             doc="the configuration that ran, after defaults"),
 ):
     register(_item)
-del _item
+# figures and the summary: (name, path, stage, kind, doc)
+for _name, _path, _stage, _kind, _doc in (
+    ("figure", "figures/{figure}.{ext}", "figures", "figure",
+     "a figure (PNG and PDF): fig2, fig4-fig10, previews, tradeoff_<study>"),
+    ("summary_md", "summary.md", "summary", "text",
+     "our numbers beside the paper's, machine, versions, configuration"),
+    ("resolved_config", "config.yaml", "summary", "text",
+     "the configuration that ran, after defaults"),
+):
+    register(Artifact(_name, _path, _stage, kind=_kind, doc=_doc))
+del _item, _name, _path, _stage, _kind, _doc
 
 
 def stage_artifacts(stage: str, kind: str | None = None) -> list[Artifact]:

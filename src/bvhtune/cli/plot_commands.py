@@ -38,6 +38,15 @@ def _add_out(p: argparse.ArgumentParser) -> None:
                    help="figure file(s); the suffix chooses the format (png, pdf, svg)")
 
 
+def _add_table(p: argparse.ArgumentParser, option: str, name: str) -> None:
+    """A required table option, named after its artifact of bvhtune.contracts."""
+    from bvhtune.contracts import artifact
+
+    a = artifact(name)
+    p.add_argument(option, required=True, type=Path,
+                   help=f"{Path(a.path).name}: {a.doc} (stage {a.stage})")
+
+
 def _add_scenes(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenes", nargs="+", default=None,
                    help="scenes in drawing order (default: those in the table, sorted); "
@@ -150,9 +159,8 @@ def register(subparsers) -> None:
 
     p = figures.add_parser("traces", help="Fig. 2: one camera's tuning traces under both "
                                           "objectives (§3.3, §5.1)")
-    p.add_argument("--traces", required=True, type=Path, help="traces.csv (collect-traces)")
-    p.add_argument("--recommended", required=True, type=Path,
-                   help="recommended.csv (collect-traces)")
+    _add_table(p, "--traces", "traces")
+    _add_table(p, "--recommended", "recommended_traces")
     p.add_argument("--scene", required=True)
     p.add_argument("--camera", type=arguments.non_negative_int, default=0)
     _add_out(p)
@@ -160,18 +168,15 @@ def register(subparsers) -> None:
 
     p = figures.add_parser("converged", help="Fig. 4: converged vs. recommended "
                                              "configuration per scene (§5.1)")
-    p.add_argument("--converged", required=True, type=Path,
-                   help="converged_speedups.csv (bvhtune metrics)")
+    _add_table(p, "--converged", "converged_speedups")
     _add_scenes(p)
     _add_out(p)
     p.set_defaults(func=plot_converged)
 
     p = figures.add_parser("example", help="Fig. 5: one validation camera's trace, the "
                                            "predictions and the roofline (§5.2)")
-    p.add_argument("--searches", required=True, type=Path,
-                   help="searches.csv (bvhtune evaluate)")
-    p.add_argument("--metrics", required=True, type=Path,
-                   help="predictor_metrics.csv (bvhtune metrics)")
+    _add_table(p, "--searches", "searches")
+    _add_table(p, "--metrics", "predictor_metrics")
     p.add_argument("--scene", required=True)
     _objective(p, "render_time")
     p.add_argument("--split", type=arguments.non_negative_int, default=0)
@@ -189,8 +194,7 @@ def register(subparsers) -> None:
                      "camera (§5.2.2, §5.2.3)", plot_roofline),
     ):
         p = figures.add_parser(name, help=helptext)
-        p.add_argument("--metrics", required=True, type=Path,
-                       help="predictor_metrics.csv (bvhtune metrics)")
+        _add_table(p, "--metrics", "predictor_metrics")
         _objective(p, None)
         _add_scenes(p)
         _add_out(p)
@@ -198,8 +202,7 @@ def register(subparsers) -> None:
 
     p = figures.add_parser("break-even", help="Fig. 8: histogram of break-even iterations "
                                               "with the excluded counts (§5.2.2)")
-    p.add_argument("--metrics", required=True, type=Path,
-                   help="predictor_metrics.csv (bvhtune metrics)")
+    _add_table(p, "--metrics", "predictor_metrics")
     _objective(p, "render_time")
     p.add_argument("--bins", type=arguments.positive_int, default=20)
     _add_out(p)

@@ -166,6 +166,14 @@ def _add_common(p, *, width=128, height=128, spp=None) -> None:
                        help="frames of one sample per pixel, averaged (progressive)")
 
 
+def _add_image_output(p, what: str) -> None:
+    """``--out --npy --exposure --json`` of the commands that write a picture."""
+    p.add_argument("--out", required=True, help=what)
+    p.add_argument("--npy", help="also write the float32 linear image here")
+    p.add_argument("--exposure", type=arguments.positive_number, default=1.0)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 def register(subparsers) -> None:
     """Add this stage's sub-commands to the ``bvhtune`` parser."""
     p = subparsers.add_parser("render", help="progressive path-traced render of one camera, "
@@ -179,10 +187,7 @@ def register(subparsers) -> None:
     p.add_argument("--config", help="Table 1 configuration as JSON (default: recommended)")
     p.add_argument("--mode", choices=("mis", "light", "bsdf"), default="mis",
                    help="estimator: MIS (§3.1), light sampling only, BSDF sampling only")
-    p.add_argument("--out", required=True, help="tone-mapped PNG to write")
-    p.add_argument("--npy", help="also write the float32 linear image here")
-    p.add_argument("--exposure", type=arguments.positive_number, default=1.0)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_image_output(p, "tone-mapped PNG to write")
     p.set_defaults(func=render)
 
     p = subparsers.add_parser("preview", help="preview picture of a scene from its first camera, "
@@ -192,10 +197,7 @@ def register(subparsers) -> None:
                    help="a contact sheet of these cameras of the path instead, e.g. 0,25,50,75")
     p.add_argument("--n-cameras", type=arguments.positive_int, default=100,
                    help="cameras on the scene's path that --cameras counts in (§5.2.1)")
-    p.add_argument("--out", required=True, help="PNG to write")
-    p.add_argument("--npy", help="also write the float32 linear image here")
-    p.add_argument("--exposure", type=arguments.positive_number, default=1.0)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_image_output(p, "PNG to write")
     p.set_defaults(func=preview)
 
     p = subparsers.add_parser("bench-render", help="frame time and rays/s of the renderer "
