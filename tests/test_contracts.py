@@ -100,7 +100,7 @@ def test_the_module_needs_only_the_standard_library():
             "m = u.module_from_spec(s); sys.modules['c'] = m; s.loader.exec_module(m); "
             "assert m.path('cameras', 'r', scene='x') == 'r/x/cameras.csv'; "
             "assert not {'numpy', 'pandas', 'bvhtune'} & set(sys.modules)")
-    for module in ("contracts.py", "scene/detail.py"):
+    for module in ("contracts.py", "scene/detail.py", "atomic.py"):
         subprocess.run([sys.executable, "-c", code if module == "contracts.py" else
                         code.split("; assert")[0] + "; assert not {'numpy', 'pandas'} & "
                         "set(sys.modules)", str(REPO / "src" / "bvhtune" / module)],

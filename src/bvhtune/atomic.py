@@ -3,7 +3,8 @@
 Every artifact of the pipeline is written this way, so an interrupted run never leaves a
 half-written file behind: readers see the old file or the new one, nothing in between.
 The file gets the mode a plain ``open(path, "w")`` would give it (0666 minus the umask),
-not the 0600 of ``tempfile.mkstemp``.
+not the 0600 of ``tempfile.mkstemp``.  Only the standard library is imported: the workflow
+writes its resolved configuration with this module too (workflow/rules/common.smk).
 """
 
 from __future__ import annotations
@@ -13,9 +14,10 @@ import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import TYPE_CHECKING, Any, Callable, Iterator
 
-import pandas as pd
+if TYPE_CHECKING:  # only for the annotation: the workflow loads this module by path in
+    import pandas as pd  # Snakemake's own process, which need not have pandas
 
 __all__ = ["current_umask", "atomic_path", "write_atomic", "write_text_atomic", "write_csv_atomic",
            "write_json_atomic"]

@@ -72,6 +72,7 @@ def _load(module):
 
 
 contracts = _load("contracts")
+atomic = _load("atomic")
 scene_detail_module = _load("scene/detail")
 
 
@@ -435,24 +436,11 @@ def every_result():
 
 
 def write_config(values, path, log):
-    """Write the configuration as YAML atomically (temp file + os.replace)."""
+    """Write the configuration as YAML atomically (bvhtune.atomic, as every other result)."""
     import json
-    import os
-    import tempfile
 
     plain = json.loads(json.dumps(values))  # Snakemake's config types -> plain YAML
     text = yaml.safe_dump(plain, sort_keys=False)
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-    # mkstemp makes the file 0600: give it open()'s mode (0666 minus the umask), as
-    # bvhtune.atomic does for every other result (this runs in Snakemake's own process,
-    # which need not have bvhtune)
-    umask = os.umask(0o022)
-    os.umask(umask)
-    os.fchmod(fd, 0o666 & ~umask)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, target)
+    target = atomic.write_text_atomic(path, text)
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     Path(log).write_text(f"wrote {target} ({len(text)} bytes)\n")
