@@ -38,10 +38,10 @@ def _copy_workflow(clone: Path) -> None:
     shutil.copy2(REPO / "Snakefile", clone / "Snakefile")
     for folder in ("workflow", "config", "scenes"):
         shutil.copytree(REPO / folder, clone / folder)
-    plots = clone / "src" / "bvhtune" / "plots"
-    plots.mkdir(parents=True)
-    for path in (REPO / "src" / "bvhtune" / "plots").glob("*.py"):
-        shutil.copy2(path, plots / path.name)
+    # the modules every rule declares as inputs (bvhtune.contracts.STAGES; the jobs run the
+    # installed package, these are what an edit is made to)
+    shutil.copytree(REPO / "src" / "bvhtune", clone / "src" / "bvhtune",
+                    ignore=shutil.ignore_patterns("__pycache__"))
 
 
 class Workflow:
