@@ -371,3 +371,20 @@ def test_cut_outs_on_every_triangle_of_a_real_mesh_match_brute_force(config):
     # every skipped hit was an alpha test; any hit stops at its first kept candidate
     assert closest["alpha_tests"] > closest["alpha_skipped"]
     assert shadow["alpha_tests"] - shadow["alpha_skipped"] == int(want_hit.sum())
+
+
+def test_render_json_reports_the_cut_out_counters(tmp_path, capsys):
+    import json
+
+    from bvhtune.cli.main import main
+
+    path = scene_file(tmp_path, "meshes:\n  - file: DATA/masked_quads.obj\n"
+                                "environment: {top: 1, bottom: 1}\n"
+                                "cameras:\n  - {position: [0, 0, 3], target: [0, 0, 0], "
+                                "vertical_fov: 40}\n")
+    out = tmp_path / "frame.png"
+    assert main(["render", "--scene", str(path), "--width", "12", "--height", "12", "--spp", "1",
+                 "--max-bounces", "1", "--out", str(out), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    # primary rays meet the cut-out leaf in every pixel; the cut half is skipped
+    assert record["alpha_tests"] > 0 and 0 < record["alpha_skipped"] < record["alpha_tests"]

@@ -1,10 +1,12 @@
 """Sub-commands of the render stage: ``render``, ``preview`` and ``bench-render``.
 
 * ``bvhtune render --scene scenes/X.yaml [--camera K] [--config JSON] [--spp N]
-  [--width W --height H] [--seed S] --out image.png [--npy image.npy] --json``: a
+  [--width W --height H] [--render-seed S] --out image.png [--npy image.npy] --json``: a
   progressive render (§3.1) of camera K of the scene's camera path; prints ``build_s``,
-  ``render_s`` (one per frame), ``node_visits``, ``triangle_tests``, ``rays`` and
-  ``image_sha256`` (SHA-256 of the accumulated float64 image).
+  ``render_s`` (one per frame), ``node_visits``, ``triangle_tests``, ``rays``,
+  ``alpha_tests`` and ``alpha_skipped`` (the cut-out tests and the hits they skipped: 0 in
+  scenes without ``map_d``), ``image_sha256`` (SHA-256 of the accumulated float64 image) and
+  the loader's ``warnings``.
 * ``bvhtune preview --scene scenes/X.yaml [...] --out X.png``: a preview picture from the
   scene's first camera.
 * ``bvhtune bench-render [--scene scenes/X.yaml ...]``: frame time at 128 x 128, 1 spp, 3
@@ -86,6 +88,8 @@ def render(args) -> int:
         "node_visits": result.node_visits,
         "triangle_tests": result.triangle_tests,
         "rays": result.rays,
+        "alpha_tests": result.alpha_tests,
+        "alpha_skipped": result.alpha_skipped,
         "image_sha256": image_sha256(result.image),
         "out": str(png),
         "warnings": loader_warnings,
