@@ -70,6 +70,21 @@ def test_all_eleven_free_is_the_full_search_under_the_same_seed(box):
     assert np.array_equal(a.search.simplex, b.search.simplex)
 
 
+def test_all_eleven_free_with_remeasured_repeats_is_the_full_search(box):
+    """search_reduced drives search_camera, so remeasure_repeats and the overhead accounting
+    carry over: with every parameter free it repeats the full search's frames."""
+    _, _, session, cameras = box
+    measure = lambda c: session.measure(c, cameras[0])  # noqa: E731
+    full = search_camera(measure, "render_cost", iterations=40, seed=camera_seed(1, 0),
+                         remeasure_repeats=True)
+    reduced = search_reduced(measure, "render_cost", PARAMETER_NAMES, iterations=40,
+                             seed=camera_seed(1, 0), remeasure_repeats=True)
+    assert deterministic(reduced["rows"]) == deterministic(full["rows"])
+    assert reduced["overhead"]["remeasured"] == full["overhead"]["remeasured"] > 0
+    assert reduced["run"] == {**full["run"], "parameters": list(PARAMETER_NAMES), "k": 11}
+    assert "parameters" not in full["run"]  # the default's run is unchanged (resume)
+
+
 def test_bad_parameter_lists_are_named():
     with pytest.raises(ValueError, match="maxleafsize"):
         ReducedTuner(["maxleafsize"])

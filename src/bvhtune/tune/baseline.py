@@ -177,8 +177,15 @@ def search_camera(
     settings: MeasurementSettings = MeasurementSettings(),
     indicators: Mapping[str, float] | None = None,
     remeasure_repeats: bool = False,
+    tuner: Any = None,
 ) -> dict[str, Any]:
     """One Nelder–Mead search for one camera (§5.1); returns the trace document.
+
+    ``tuner``: the ask/tell search to drive (default ``NelderMeadTuner(start, seed)``,
+    the full search over the eleven parameters), e.g. a
+    :class:`~bvhtune.tune.reduced.ReducedTuner` over a few of them.  A given tuner's
+    searched parameters are recorded in ``run.parameters`` and ``run.k``; the default's
+    run stays as it was, so existing trace files still resume.
 
     With ``remeasure_repeats`` an iteration that repeats a configuration this search
     already visited renders a new frame (module docstring, §5.2.1); ``run`` then records
@@ -208,7 +215,9 @@ def search_camera(
     recommended = _row(scene, int(camera), objective, -1, start, result, measured, None, "recommended")
     recommended["best_value"] = recommended["value"]
 
-    tuner = NelderMeadTuner(start, seed)
+    searched = None if tuner is None else list(getattr(tuner, "parameters", PARAMETER_NAMES))
+    if tuner is None:
+        tuner = NelderMeadTuner(start, seed)
     visited = {config_key(start): result} if remeasure_repeats else None
     rows: list[dict[str, Any]] = []
     # The tuner's own work per iteration, as wall time (what the application waits for)
@@ -269,6 +278,8 @@ def search_camera(
            "settings": settings.to_dict()}
     if remeasure_repeats:  # only then, so the traces of the default stay as they were
         run["remeasure_repeats"] = True
+    if searched is not None:
+        run.update(parameters=searched, k=len(searched))
     return {
         "scene": scene,
         "camera": int(camera),

@@ -15,8 +15,8 @@ draws the very Latin hypercube of :func:`~bvhtune.tune.nelder_mead.initial_simpl
 repeats the full search iterate for iterate (a test checks it).
 
 :func:`search_reduced` runs it for one camera through the baseline's measurement path
-(:class:`bvhtune.tune.baseline._Evaluator` and its rows: the measurement cache, the same
-trace document and tidy columns), so reduced searches reuse the baselines' measurements
+(:func:`bvhtune.tune.baseline.search_camera` with ``tuner=``: the measurement cache, the
+same trace document, tidy columns, overhead accounting and ``remeasure_repeats``), so reduced searches reuse the baselines' measurements
 and :func:`bvhtune.tune.baseline.collect_traces` reads their trace files.  The trace's
 ``run`` records ``parameters`` (the free ones) and ``k``.  :func:`reduced_metrics`
 compares them with the full searches: the iterations needed to reach 95% of the full
@@ -39,17 +39,15 @@ from bvhtune.bvh.config import PARAMETER_NAMES, RECOMMENDED, BuildConfig
 from bvhtune.tune.baseline import (
     DEFAULT_ITERATIONS,
     _camera_measure,
-    _Evaluator,
     _make_session,
-    _row,
     _seed_repr,
     camera_indicators,
     camera_seed,
     inputs_digest,
+    search_camera,
     trace_tables,
 )
 from bvhtune.tune.nelder_mead import NelderMead, NelderMeadTuner
-from bvhtune.tune.objectives import OBJECTIVES, objective_value
 from bvhtune.tune.space import canonicalise, decode, encode
 from bvhtune.tune.store import (MeasurementSettings, MeasurementStore, TraceFileError,
                                 read_trace, write_trace)
@@ -152,49 +150,17 @@ def search_reduced(
     camera: int = 0,
     settings: MeasurementSettings = MeasurementSettings(),
     indicators: Mapping[str, float] | None = None,
+    remeasure_repeats: bool = False,
 ) -> dict[str, Any]:
-    """One reduced search for one camera: the trace document of
-    :func:`bvhtune.tune.baseline.search_camera` (rows, recommended, best, ...), with
-    ``run.parameters`` and ``run.k``.  With all eleven parameters and the same seed its
-    rows are those of the full search."""
-    if objective not in OBJECTIVES:
-        raise ValueError(f"unknown objective {objective!r}; the objectives are {sorted(OBJECTIVES)}")
-    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
-        raise ValueError(f"iterations must be a positive integer, got {iterations!r}")
+    """One reduced search for one camera: :func:`bvhtune.tune.baseline.search_camera`
+    driving a :class:`ReducedTuner` (the same rows, recommended row, best, overhead
+    accounting and ``remeasure_repeats``), with ``run.parameters`` and ``run.k``.  With
+    all eleven parameters and the same seed its rows are those of the full search."""
     start = canonicalise(start if isinstance(start, BuildConfig) else BuildConfig.from_dict(start))
-    tuner = ReducedTuner(parameters, start, seed)
-    evaluate = _Evaluator(measure, MeasurementStore() if store is None else store, scene,
-                          int(camera), settings)
-    result, measured, _, _ = evaluate(start)
-    recommended = _row(scene, int(camera), objective, -1, start, result, measured, None,
-                       "recommended")
-    recommended["best_value"] = recommended["value"]
-    rows = []
-    for iteration in range(iterations):
-        config = tuner.ask()
-        step = tuner.step
-        result, measured, _, _ = evaluate(config)
-        value = objective_value(objective, result.measurement) if result.feasible else None
-        tuner.tell(value, feasible=result.feasible)
-        best = tuner.best_value
-        rows.append(_row(scene, int(camera), objective, iteration, config, result, measured,
-                         best if math.isfinite(best) else None, step))
-    search = tuner.search
-    if search.best_evaluation is None:
-        best = {"iteration": None, "value": None, "config": None}
-    else:
-        r = rows[search.best_evaluation]
-        best = {"iteration": r["iteration"], "value": r["value"],
-                "config": {name: r[name] for name in PARAMETER_NAMES}}
-    run = {"iterations": iterations, "seed": _seed_repr(seed), "start": start.to_dict(),
-           "settings": settings.to_dict(), "parameters": list(tuner.parameters),
-           "k": len(tuner.parameters)}
-    return {"scene": scene, "camera": int(camera), "objective": objective, "run": run,
-            "indicators": dict(indicators or {}), "recommended": recommended, "rows": rows,
-            "best": best, "converged": bool(tuner.converged),
-            "infeasible": int(search.n_infeasible),
-            "overhead": {"fresh_measurements": evaluate.fresh,
-                         "measure_wall_s": evaluate.measure_wall_s}}
+    return search_camera(measure, objective, iterations=iterations, seed=seed, start=start,
+                         store=store, scene=scene, camera=camera, settings=settings,
+                         indicators=indicators, remeasure_repeats=remeasure_repeats,
+                         tuner=ReducedTuner(parameters, start, seed))
 
 
 def reduced_trace_path(out: str | os.PathLike, scene: str, objective: str, k: int,
@@ -217,6 +183,7 @@ def run_reduced(
     cache_dir: str | os.PathLike | None = None,
     writer: str = "reduced",
     session_factory: Callable[..., Any] | None = None,
+    remeasure_repeats: bool = False,
 ) -> list[Path]:
     """Reduced searches of a scene: for every objective in ``parameters`` (objective ->
     the free parameters, e.g. the top-k of the ranking) and every camera, one trace file at
@@ -248,6 +215,8 @@ def run_reduced(
                 run = {"iterations": iterations, "seed": _seed_repr(camera_seed(seed, camera)),
                        "start": RECOMMENDED.to_dict(), "settings": settings.to_dict(),
                        "parameters": free, "k": len(free)}
+                if remeasure_repeats:
+                    run["remeasure_repeats"] = True
                 if path.exists():
                     if read_trace(path)["run"] != run:
                         raise TraceFileError(f"{path}: was written by a different reduced "
@@ -263,7 +232,8 @@ def run_reduced(
                                        objective, free, iterations=iterations,
                                        seed=camera_seed(seed, camera), store=store,
                                        scene=scene.name, camera=camera, settings=settings,
-                                       indicators=indicators)
+                                       indicators=indicators,
+                                       remeasure_repeats=remeasure_repeats)
                 written.append(write_trace(path, trace))
     finally:
         store.close()
