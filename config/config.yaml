@@ -50,6 +50,18 @@ figures:
   fig5: {scene: car, objective: render_time, split: 0, camera: null, predictor: rbf}
   fig8: {objective: render_time}
 
+confirm:               # issue 15, docs/confirmation.md: the compared configurations measured again
+  repeats: 5           # per distinct configuration, interleaved; 0 = off (single measurements only)
+  seed: 0
+  drift_repeats: 3     # each timing job's drift probe (start and end)
+  spread: iqr
+  factor: 1.0
+intervals:             # 95% bootstrap intervals of the headline numbers
+  n_resamples: 2000
+  confidence: 0.95
+  seed: 0
+  resample_splits: true
+
 tradeoffs:             # README, "Trading speed for accuracy"
   iteration_caps: [10, 20, 40, 80]   # search stopped after k (caps above search.iterations dropped)
   epsilons: [0, 0.1, 0.25, 0.5, 1]   # hybrid tuner (§4)

@@ -55,6 +55,18 @@ figures:
   fig5: {scene: car, objective: render_time, split: 0, camera: null, predictor: rbf}
   fig8: {objective: render_time}
 
+confirm:               # issue 15 (not in the paper: §5.2.1 measures every configuration once)
+  repeats: 5
+  seed: 0
+  drift_repeats: 3
+  spread: iqr
+  factor: 1.0
+intervals:
+  n_resamples: 2000
+  confidence: 0.95
+  seed: 0
+  resample_splits: true
+
 tradeoffs:
   iteration_caps: [10, 20, 40, 80]
   epsilons: [0, 0.1, 0.25, 0.5, 1]

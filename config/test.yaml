@@ -51,6 +51,13 @@ figures:
   fig5: {scene: car, objective: render_time, split: 0, camera: null, predictor: rbf}
   fig8: {objective: render_time}
 
+confirm:
+  repeats: 3
+  seed: 0
+  drift_repeats: 1
+intervals:
+  n_resamples: 200
+
 tradeoffs:
   iteration_caps: [10, 20, 40, 80]
   epsilons: [0, 0.5, 1]

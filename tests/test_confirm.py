@@ -1,4 +1,4 @@
-"""The confirmation stage (bvhtune.evaluate.confirm), drift (bvhtune.evaluate.drift), the metrics
+"""The confirmation stage (bvhtune.evaluate.confirm), drift (bvhtune.tune.drift), the metrics
 from confirmed values (bvhtune.evaluate.confirmed) and the measured trades
 (bvhtune.evaluate.tradeoff.confirm_repeats) on a real baseline: the Cornell box read by trimesh,
 five cameras, 8-iteration searches and a 2-split evaluation, measured by the real renderer at
@@ -34,7 +34,7 @@ from bvhtune.evaluate.confirmed import (
     single_view,
     summary_both,
 )
-from bvhtune.evaluate.drift import DriftMonitor, drift_probe, drift_record, flag_drift
+from bvhtune.tune.drift import DriftMonitor, drift_probe, drift_record, flag_drift
 from bvhtune.evaluate.intervals import predictor_intervals
 from bvhtune.evaluate.measure import CachedRenderMeasure, trace_settings
 from bvhtune.evaluate.metrics import converged_speedups, predictor_metrics

@@ -86,6 +86,7 @@ for _scene in SCENES:
                 code=stage_code("tune"),
             output:
                 [trace_file(_scene, o, k) for o in OBJECTIVES for k in _cameras],
+                drift=drift_file(f"tune_{_scene}_{_chunk}"),
             log:
                 f"{RESULTS}/logs/{_scene}/tune_{_chunk}.log",
             benchmark:
@@ -106,11 +107,13 @@ for _scene in SCENES:
                 measurement=measurement_arguments(_scene),
                 remeasure=remeasure_argument(),
                 writer=f"tune-{_scene}-{_chunk}",
+                drift_repeats=CONFIRM["drift_repeats"],
             shell:
                 "bvhtune tune --scene {input.scene} --cameras {input.cameras}"
                 " {params.cameras} {params.objectives} --iterations {params.iterations}"
                 " --seed {params.seed} {params.measurement} {params.remeasure} --out {params.out}"
-                " --cache {params.cache} --writer {params.writer} > {log} 2>&1"
+                " --cache {params.cache} --writer {params.writer}"
+                " --drift {output.drift} --drift-repeats {params.drift_repeats} > {log} 2>&1"
 
 
 rule collect_traces:

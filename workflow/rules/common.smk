@@ -444,3 +444,28 @@ def write_config(values, path, log):
     target = atomic.write_text_atomic(path, text)
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     Path(log).write_text(f"wrote {target} ({len(text)} bytes)\n")
+
+
+# -- confirmation (issue 15) --------------------------------------------------------------
+CONFIRM = config["confirm"]
+INTERVALS = config["intervals"]
+#: confirm.repeats 0 turns the confirmation stage off (single measurements only)
+CONFIRMING = CONFIRM["repeats"] > 0
+
+
+def tune_jobs():
+    """The names of the tune jobs (one per scene and chunk of cameras): their drift tables."""
+    return [
+        f"tune_{scene}_{chunk}"
+        for scene in SCENES
+        for chunk in range(len(camera_chunks()))
+    ]
+
+
+def drift_file(job):
+    return artifact_path("drift", job=job)
+
+
+def confirmed_input():
+    """The metrics' confirmed medians, when the confirmation runs (else nothing)."""
+    return [artifact_path("confirmed_medians")] if CONFIRMING else []

@@ -83,10 +83,21 @@ use rule evaluate as evaluate_normalisation with:
         reading=lambda wildcards: f"--camera-normalisation {wildcards.reading}",
 
 
+#: the bootstrap intervals' options of `bvhtune metrics` (config intervals)
+INTERVAL_ARGUMENTS = (
+    f"--n-resamples {INTERVALS['n_resamples']} --confidence {INTERVALS['confidence']}"
+    f" --interval-seed {INTERVALS['seed']}"
+    + ("" if INTERVALS["resample_splits"] else " --no-resample-splits")
+)
+
+
 rule metrics:
-    """The §5.1-5.2 metric tables the figures read."""
+    """The §5.1-5.2 metric tables the figures read: from the confirmed medians when the
+    confirmation runs (the single measurements kept as <column>_single), and the 95%
+    bootstrap intervals of the headline numbers."""
     input:
         tables=[path for path in stage_tables("evaluate") if path.endswith(".csv")],
+        confirmed=confirmed_input(),
         code=stage_code("metrics"),
     output:
         stage_tables("metrics"),
@@ -96,8 +107,13 @@ rule metrics:
         CONDA_ENV
     params:
         out=lambda wildcards, output: str(Path(output[0]).parent),
+        confirmed=lambda wildcards, input: (
+            f"--confirmed {input.confirmed}" if input.confirmed else ""
+        ),
+        intervals=INTERVAL_ARGUMENTS,
     shell:
-        "bvhtune metrics --evaluation {input.tables} --out {params.out} > {log} 2>&1"
+        "bvhtune metrics --evaluation {input.tables} {params.confirmed}"
+        " {params.intervals} --out {params.out} > {log} 2>&1"
 
 
 use rule metrics as metrics_normalisation with:
@@ -107,6 +123,8 @@ use rule metrics as metrics_normalisation with:
             for path in stage_tables("evaluate", normalisation_dir("{reading}"))
             if path.endswith(".csv")
         ],
+        # the other readings keep their single measurements (docs/confirmation.md)
+        confirmed=[],
         code=stage_code("metrics"),
     output:
         stage_tables("metrics", normalisation_dir("{reading}")),

@@ -243,6 +243,45 @@ properties:
         default: {}
         properties:
           objective: {$ref: "#/$defs/objective", default: render_time}
+  confirm:
+    description: >
+      the confirmation stage (issue 15, docs/confirmation.md): per camera and objective the
+      recommended configuration, the search's best and every predictor's configuration
+      measured again, `repeats` times each, interleaved in a seeded random order inside
+      one timing job per scene; the metrics and figures use the medians.  repeats 0 turns
+      the stage off: the pipeline then reports single measurements only
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      repeats: {type: integer, minimum: 0, default: 5}
+      seed: {type: integer, minimum: 0, default: 0, description: seed of the interleaved order}
+      drift_repeats:
+        description: repeats of each drift probe (a timing job's start and end)
+        type: integer
+        minimum: 1
+        default: 3
+      spread:
+        description: the confirmed spread a job's drift is compared with
+        enum: [iqr, mad]
+        default: iqr
+      factor:
+        description: a job is flagged when |drift ratio - 1| > factor x relative spread
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+  intervals:
+    description: >
+      the 95% bootstrap intervals of the headline numbers (bvhtune.evaluate.intervals):
+      cameras resampled within scenes, crossed with the splits
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      n_resamples: {type: integer, minimum: 1, default: 2000}
+      confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95}
+      seed: {type: integer, minimum: 0, default: 0}
+      resample_splits: {type: boolean, default: true}
   tradeoffs:
     description: >
       the speed-accuracy studies (README, "Trading speed for accuracy"): the tuning

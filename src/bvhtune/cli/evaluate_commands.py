@@ -74,6 +74,18 @@ def register(subparsers) -> None:
                    help="the tables of `bvhtune evaluate` (" + ", ".join(EVALUATION_TABLES)
                         + "), or its output directory")
     m.add_argument("--out", required=True, type=Path, help="output directory of the metric tables")
+    m.add_argument("--confirmed", type=Path, default=None, metavar="MEDIANS",
+                   help="the confirmation's medians (`bvhtune confirm gather`): the metrics "
+                        "from confirmed values, the single measurements kept as <name>_single "
+                        "(default: single measurements only)")
+    m.add_argument("--n-resamples", type=arguments.positive_int, default=2000,
+                   help="bootstrap replicates of every interval (default 2000)")
+    m.add_argument("--confidence", type=arguments.open_fraction, default=0.95,
+                   help="the intervals' confidence (default 0.95)")
+    m.add_argument("--interval-seed", type=arguments.non_negative_int, default=0,
+                   help="seed of the bootstrap replicates (default 0)")
+    m.add_argument("--no-resample-splits", dest="resample_splits", action="store_false",
+                   help="resample the cameras only, not the splits")
     m.add_argument("--json", action="store_true", help="print the pooled summary as JSON")
     m.set_defaults(func=run_metrics)
 
@@ -249,17 +261,65 @@ def run_metrics(args) -> int:
         if not path.exists():
             raise UserError(f"--evaluation {path}: no such file or directory")
     tables = _tables(args.evaluation, list(EVALUATION_TABLES.values()), "--evaluation")
-    fig4 = converged_speedups(tables["searches"], tables["evaluation_recommended"])
-    per_row = predictor_metrics(tables["predictions"], tables["searches"],
-                                tables["evaluation_recommended"])
-    summary = summarise(per_row)
+    searches, recommended = tables["searches"], tables["evaluation_recommended"]
+    if args.confirmed is None:
+        fig4 = converged_speedups(searches, recommended)
+        per_row = predictor_metrics(tables["predictions"], searches, recommended)
+        summary, fig4_summary = summarise(per_row), summarise_converged(fig4)
+    else:
+        fig4, per_row, summary, fig4_summary = _confirmed_metrics(args.confirmed, tables)
+    predictor, converged = _intervals(per_row, fig4, args)
     out = args.out
     for name, table in (("converged_speedups", fig4),
-                        ("converged_summary", summarise_converged(fig4)),
+                        ("converged_summary", fig4_summary),
                         ("predictor_metrics", per_row), ("summary", summary),
+                        ("intervals", predictor), ("converged_intervals", converged),
                         ("model_summary", summarise_models(tables["models"]))):
         write_table(table, out / Path(artifact(name).path).name, name)
     if args.json:
         pooled = summary[summary["scene"] == "all"]
         print(json.dumps(json.loads(pooled.to_json(orient="records")), indent=1))
     return 0
+
+
+def _confirmed_metrics(path, tables):
+    """Fig. 4 and the §5.2 metrics from the confirmed medians (bvhtune.evaluate.confirmed),
+    each table with its single-measurement twin columns (<name>_single)."""
+    from bvhtune.contracts import read_table
+    from bvhtune.evaluate.confirmed import (
+        confirmed_converged_speedups,
+        confirmed_predictor_metrics,
+        converged_summary_both,
+        summary_both,
+    )
+
+    medians = read_table(path, "confirmed_medians")
+    searches, recommended = tables["searches"], tables["evaluation_recommended"]
+    try:
+        fig4 = confirmed_converged_speedups(searches, recommended, medians)
+        per_row = confirmed_predictor_metrics(tables["predictions"], searches, recommended,
+                                              medians)
+    except ValueError as exc:
+        raise UserError(f"--confirmed {path}: {exc}") from None
+    return fig4, per_row, summary_both(per_row), converged_summary_both(fig4)
+
+
+def _intervals(per_row, fig4, args):
+    """The bootstrap intervals of the headline numbers (bvhtune.evaluate.intervals):
+    ``values`` "confirmed" and "single" when the metrics are confirmed, else "single"."""
+    import pandas as pd
+
+    from bvhtune.evaluate.intervals import converged_intervals, predictor_intervals
+
+    options = dict(n_resamples=args.n_resamples, confidence=args.confidence,
+                   random_state=args.interval_seed)
+    confirmed = "speedup_single" in fig4.columns
+    variants = [("confirmed", ""), ("single", "_single")] if confirmed else [("single", "")]
+    predictor, converged = [], []
+    for values, suffix in variants:
+        predictor.append(predictor_intervals(per_row, suffix=suffix,
+                                             resample_splits=args.resample_splits, **options)
+                         .assign(values=values))
+        converged.append(converged_intervals(fig4, column=f"speedup{suffix}", **options)
+                         .assign(values=values))
+    return pd.concat(predictor, ignore_index=True), pd.concat(converged, ignore_index=True)

@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "bvhtune.cli.render_commands",
     "bvhtune.cli.tune_commands",
     "bvhtune.cli.evaluate_commands",
+    "bvhtune.cli.confirm_commands",
     "bvhtune.cli.plot_commands",
     "bvhtune.cli.tradeoff_commands",
 )

@@ -57,6 +57,12 @@ def register(subparsers) -> None:
     tune.add_argument("--remeasure-repeats", action="store_true",
                       help="render a new frame whenever a search repeats a configuration it "
                            "visited (as §5.2.1 does) instead of reusing its measurement")
+    tune.add_argument("--drift", type=Path, default=None,
+                      help="write the job's drift table here: the recommended configuration "
+                           "of its first camera measured at its start and its end, outside "
+                           "the cache (issue 15; bvhtune.tune.drift)")
+    tune.add_argument("--drift-repeats", type=arguments.positive_int, default=3,
+                      help="repeats of each drift probe (default 3)")
     tune.add_argument("--json", action="store_true", help="print the results as JSON")
     tune.set_defaults(func=run_tune)
 
@@ -94,13 +100,18 @@ def run_tune(args: argparse.Namespace) -> int:
         render_seed=args.render_seed, frame=0, repeats=args.repeats, threads=args.threads,
         detail=detail,
     )
+    objectives = tuple(args.objective or PAPER_OBJECTIVES)
+    drift = _DriftProbes(args, settings, objectives) if args.drift is not None else None
     result = run_baseline(
         args.scene, args.cameras, args.out,
-        objectives=tuple(args.objective or PAPER_OBJECTIVES),
+        objectives=objectives,
         cameras=args.camera, iterations=args.iterations, seed=args.seed,
         settings=settings, cache_dir=args.cache, writer=args.writer,
         remeasure_repeats=args.remeasure_repeats,
+        session_factory=None if drift is None else drift.session,
     )
+    if drift is not None:
+        drift.write()
     if args.json:
         json.dump(_finite(result), sys.stdout, indent=1)
         sys.stdout.write("\n")
@@ -118,6 +129,49 @@ def run_tune(args: argparse.Namespace) -> int:
     if fraction is not None:
         print(f"tuner overhead: {100 * fraction:.3f}% of the measured iteration time")
     return 0
+
+
+class _DriftProbes:
+    """The tune job's drift (bvhtune.tune.drift): the start probe when the job's render
+    session is made (before its first search, on its first camera), the end probe after
+    its last search.  A job that replays everything from the cache or from existing trace
+    files makes no session and measures no drift: its table is empty."""
+
+    def __init__(self, args, settings, objectives):
+        self.args, self.settings, self.objectives = args, settings, objectives
+        self.session = self._make
+        self.made = self.start = None
+
+    def _make(self, scene, settings):
+        from bvhtune.render.session import RenderSession
+        from bvhtune.scene.cameras import read_cameras
+        from bvhtune.tune.drift import drift_probe
+
+        session = RenderSession(scene, width=settings.width, height=settings.height,
+                                max_bounces=settings.max_bounces, seed=settings.render_seed,
+                                threads=settings.threads)
+        cameras = read_cameras(self.args.cameras)
+        self.first = (self.args.camera or [0])[0]
+        self.camera = cameras[self.first]
+        self.scene = scene.name
+        self.start = drift_probe(session, self.camera, frame=settings.frame,
+                                 repeats=self.args.drift_repeats)
+        self.made = session
+        return session
+
+    def write(self) -> None:
+        import pandas as pd
+
+        from bvhtune.contracts import write_table
+        from bvhtune.tune.drift import DRIFT_COLUMNS, drift_probe, drift_record
+
+        table = pd.DataFrame(columns=list(DRIFT_COLUMNS))
+        if self.made is not None:
+            end = drift_probe(self.made, self.camera, frame=self.settings.frame,
+                              repeats=self.args.drift_repeats)
+            table = drift_record(self.start, end, job=self.args.writer, scene=self.scene,
+                                 camera=self.first, objectives=self.objectives)
+        write_table(table, self.args.drift, "drift")
 
 
 def run_collect(args: argparse.Namespace) -> int:

@@ -41,13 +41,9 @@ from bvhtune.evaluate.confirm import (
     normalise_candidates,
 )
 from bvhtune.evaluate.metrics import (
-    PREDICTORS,
-    break_even,
-    break_even_class,
-    break_even_on_curve,
     converged_speedups,
+    derived_metrics,
     predictor_metrics,
-    search_times,
     summarise,
     summarise_converged,
 )
@@ -173,41 +169,9 @@ def confirmed_predictor_metrics(predictions: pd.DataFrame, searches: pd.DataFram
                                     p["recommended_value"])
     p["predicted_iqr"] = np.where(p["prediction_feasible"], p["confirmed_iqr"], p["rec_iqr"])
 
-    N = p["n_iterations"].to_numpy(dtype=np.float64)
-    T = p["search_time"].to_numpy(dtype=np.float64)
-    t_p = p["predicted_value"].to_numpy(dtype=np.float64)
-    t_roof = p["roofline_value"].to_numpy(dtype=np.float64)
-    p["predictor_time"] = N * t_p
-    p["speedup_over_search"] = T / (N * t_p)
-    p["roofline_fraction"] = t_roof / t_p
-    # the virtual baseline as metrics.predictor_metrics defines it, on confirmed values
-    paper = p["predictor"].isin(PREDICTORS).to_numpy()
-    best_prediction = p["predicted_value"].where(paper).groupby([p[k] for k in _KEY]) \
-        .transform("min").to_numpy()
-    t_star = np.fmin(t_roof, best_prediction)
-    t_star = np.where(paper, t_star, np.fmin(t_star, t_p))
-    p["virtual_best_value"] = t_star
-    o_s = T / (N * t_star) - 1.0
-    o_p = t_p / t_star - 1.0
-    p["search_overhead"] = o_s
-    p["predictor_overhead"] = o_p
-    with np.errstate(divide="ignore", invalid="ignore"):
-        p["overhead_reduction"] = np.where(o_s > 0, 1.0 - o_p / o_s, np.nan)
-    n_star = break_even(T, N, t_roof, t_p)
-    within = np.flatnonzero((t_p > t_roof) & (n_star < N))
-    method = np.full(len(p), "extrapolated", dtype=object)
-    if within.size:
-        # the search's own curve (its single frames: what it paid) against n t_p
-        times = search_times(searches, recommended).sort_values([*_KEY, "iteration"])
-        curves = {key: g["time"].to_numpy(dtype=np.float64)
-                  for key, g in times.groupby(_KEY, sort=False)}
-        keys = p.loc[:, _KEY].to_numpy()
-        for i in within:
-            n_star[i] = break_even_on_curve(curves[tuple(keys[i])], t_p[i])
-        method[within] = "search"
-    p["break_even"] = n_star
-    p["break_even_method"] = method
-    p["break_even_class"] = break_even_class(t_roof, t_p, n_star)
+    # the metrics derived from t_rec, t_roof and t_p, as for single measurements; what
+    # the search paid (T and its curve of single frames) stays as measured
+    p = derived_metrics(p, searches, recommended)
     columns = [*single.columns, *(f"{c}_single" for c in PREDICTOR_SUBSTITUTED),
                "roofline_iqr", "predicted_iqr"]
     return p.loc[:, columns].reset_index(drop=True)

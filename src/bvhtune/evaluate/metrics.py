@@ -74,6 +74,7 @@ __all__ = [
     "break_even_class",
     "break_even_on_curve",
     "converged_speedups",
+    "derived_metrics",
     "geometric_mean",
     "late_best_share",
     "predictor_metrics",
@@ -229,22 +230,16 @@ def late_best_share(speedups: pd.DataFrame, fraction: float = 0.1) -> pd.DataFra
     return pd.DataFrame(rows, columns=["objective", "searches", "late", "share"])
 
 
-def predictor_metrics(predictions: pd.DataFrame, searches: pd.DataFrame,
-                      recommended: pd.DataFrame) -> pd.DataFrame:
-    """Every §5.2 metric for every prediction: one row per scene, split, camera, predictor,
-    objective (see the module docstring for the definitions)."""
-    summary = search_summary(searches, recommended)
-    p = predictions.loc[:, ["scene", "split", "camera", "predictor", "objective", "feasible",
-                            "source", "value"]].copy()
-    p["feasible"] = p["feasible"].astype(bool)
-    p = p.merge(summary, on=_KEY, how="left", validate="many_to_one")
-    if p["n_iterations"].isna().any():
-        r = p[p["n_iterations"].isna()].iloc[0]
-        raise ValueError(f"no search for scene {r['scene']!r}, camera {r['camera']}, "
-                         f"objective {r['objective']!r} to compare the prediction with")
-    p = p.rename(columns={"feasible": "prediction_feasible", "source": "prediction_source"})
-    p["predicted_value"] = np.where(p["prediction_feasible"], p["value"], p["recommended_value"])
-    p = p.drop(columns="value")
+def derived_metrics(p: pd.DataFrame, searches: pd.DataFrame,
+                    recommended: pd.DataFrame) -> pd.DataFrame:
+    """The §5.2 metrics derived from ``t_p`` (``predicted_value``), ``t_roof``
+    (``roofline_value``), ``N`` (``n_iterations``) and ``T`` (``search_time``) of every row
+    of ``p`` (one row per scene, split, camera, predictor, objective), written into ``p``:
+    predictor time, speedup over the search, fraction of the roofline, the virtual
+    baseline, both overheads and their reduction, and the break-even point (read off the
+    search's own curve of single frames where the curves cross during the search).
+    :func:`predictor_metrics` calls it on single measurements,
+    :func:`bvhtune.evaluate.confirmed.confirmed_predictor_metrics` on confirmed ones."""
     N = p["n_iterations"].to_numpy(dtype=np.float64)
     T = p["search_time"].to_numpy(dtype=np.float64)
     t_p = p["predicted_value"].to_numpy(dtype=np.float64)
@@ -284,6 +279,26 @@ def predictor_metrics(predictions: pd.DataFrame, searches: pd.DataFrame,
     p["break_even"] = n_star
     p["break_even_method"] = method
     p["break_even_class"] = break_even_class(t_roof, t_p, n_star)
+    return p
+
+
+def predictor_metrics(predictions: pd.DataFrame, searches: pd.DataFrame,
+                      recommended: pd.DataFrame) -> pd.DataFrame:
+    """Every §5.2 metric for every prediction: one row per scene, split, camera, predictor,
+    objective (see the module docstring for the definitions)."""
+    summary = search_summary(searches, recommended)
+    p = predictions.loc[:, ["scene", "split", "camera", "predictor", "objective", "feasible",
+                            "source", "value"]].copy()
+    p["feasible"] = p["feasible"].astype(bool)
+    p = p.merge(summary, on=_KEY, how="left", validate="many_to_one")
+    if p["n_iterations"].isna().any():
+        r = p[p["n_iterations"].isna()].iloc[0]
+        raise ValueError(f"no search for scene {r['scene']!r}, camera {r['camera']}, "
+                         f"objective {r['objective']!r} to compare the prediction with")
+    p = p.rename(columns={"feasible": "prediction_feasible", "source": "prediction_source"})
+    p["predicted_value"] = np.where(p["prediction_feasible"], p["value"], p["recommended_value"])
+    p = p.drop(columns="value")
+    p = derived_metrics(p, searches, recommended)
 
     columns = ["scene", "split", "camera", "predictor", "objective", "n_iterations",
                "search_time", "search_infeasible", "recommended_value", "roofline_value",

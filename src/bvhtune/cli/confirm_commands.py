@@ -1,0 +1,191 @@
+"""Sub-commands of the confirmation stage (issue 15): ``bvhtune confirm candidates|run|gather``.
+
+The §5.1–5.2 metrics compare single frames (§5.2.1); the confirmation re-measures the
+configurations they compare, R times each, interleaved (:mod:`bvhtune.evaluate.confirm`):
+
+* ``candidates`` lists them from the evaluation's tables: per camera and objective the
+  recommended configuration, the search's best and every predictor's configuration per
+  split (not a timing job);
+* ``run`` is one scene's timing job: one :class:`~bvhtune.render.session.RenderSession`
+  with the settings of the scene's traces (the baseline's image size, bounces, render seed,
+  threads and detail), the interleaved plan, and a drift probe of the job's first camera
+  (its recommended configuration) at the start and at the end (:mod:`bvhtune.tune.drift`);
+  the probes and repeats bypass the measurement cache (a repeat must be a new frame);
+* ``gather`` joins the scenes' tables and flags every timing job whose drift exceeds the
+  confirmed spread (:func:`bvhtune.tune.drift.flag_drift`).
+
+docs/confirmation.md describes the stage.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from bvhtune.cli import arguments
+from bvhtune.cli.main import UserError
+
+
+def register(subparsers) -> None:
+    """Add this stage's sub-commands to the ``bvhtune`` parser."""
+    confirm = subparsers.add_parser(
+        "confirm", help="re-measure the configurations the metrics compare (issue 15)",
+        description="The confirmation stage: candidates from the evaluation, one timing job "
+                    "per scene (R interleaved repeats), and the gathered tables.")
+    sub = confirm.add_subparsers(dest="confirm_command", required=True)
+
+    c = sub.add_parser("candidates", help="the configurations to confirm, from the evaluation")
+    c.add_argument("--searches", required=True, type=Path, help="evaluation/searches.csv")
+    c.add_argument("--predictions", type=Path, default=None,
+                   help="evaluation/predictions.csv (without it: recommended and search best)")
+    c.add_argument("--objectives", nargs="+", default=None,
+                   help="objectives to confirm (default: every one evaluated)")
+    c.add_argument("--out", required=True, type=Path, help="the candidates table (CSV)")
+    c.set_defaults(func=run_candidates)
+
+    r = sub.add_parser("run", help="one scene's confirmation: R interleaved repeats (timing job)")
+    r.add_argument("--scene", required=True, type=Path, help="scene file (YAML)")
+    r.add_argument("--cameras", required=True, type=Path, help="the scene's camera table")
+    r.add_argument("--candidates", required=True, type=Path, help="`confirm candidates`' table")
+    arguments.add_trace_arguments(r)
+    r.add_argument("--repeats", type=arguments.non_negative_int, default=5,
+                   help="repeats per configuration (default 5; 0 measures nothing)")
+    r.add_argument("--seed", type=arguments.non_negative_int, default=0,
+                   help="seed of the interleaved order (default 0)")
+    r.add_argument("--warmup", type=arguments.non_negative_int, default=0,
+                   help="discarded measurements before the plan (default 0: the drift probe "
+                        "at the start warms up)")
+    r.add_argument("--drift-repeats", type=arguments.positive_int, default=3,
+                   help="repeats of each drift probe (default 3)")
+    r.add_argument("--job", default=None, help="the job's name in the drift table "
+                                               "(default confirm_<scene>)")
+    r.add_argument("--drift", required=True, type=Path, help="the job's drift table (CSV)")
+    r.add_argument("--out", required=True, type=Path,
+                   help="output directory: plan.csv, raw.csv, medians.csv, confirm.json")
+    r.set_defaults(func=run_confirm)
+
+    g = sub.add_parser("gather", help="join the scenes' confirmations and flag the drift")
+    g.add_argument("--medians", required=True, nargs="+", type=Path, help="per-scene medians.csv")
+    g.add_argument("--raw", required=True, nargs="+", type=Path, help="per-scene raw.csv")
+    g.add_argument("--drift", nargs="*", type=Path, default=[],
+                   help="every timing job's drift table (tune and confirmation jobs)")
+    g.add_argument("--spread", choices=("iqr", "mad"), default="iqr",
+                   help="the confirmed spread drift is compared with (default iqr)")
+    g.add_argument("--factor", type=arguments.positive_number, default=1.0,
+                   help="flag |ratio - 1| > factor x relative spread (default 1)")
+    g.add_argument("--out-medians", required=True, type=Path)
+    g.add_argument("--out-raw", required=True, type=Path)
+    g.add_argument("--out-drift", required=True, type=Path)
+    g.set_defaults(func=run_gather)
+
+
+def run_candidates(args) -> int:
+    from bvhtune.contracts import read_table, write_table
+    from bvhtune.evaluate.confirm import candidates_from_evaluation
+
+    searches = read_table(args.searches, "searches")
+    predictions = None if args.predictions is None else read_table(args.predictions,
+                                                                   "predictions")
+    table = candidates_from_evaluation(searches, predictions, objectives=args.objectives)
+    write_table(table, args.out, "confirm_candidates")
+    print(f"{len(table)} candidates of {table.groupby(['scene', 'camera']).ngroups} cameras "
+          f"-> {args.out}", file=sys.stderr)
+    return 0
+
+
+def _scene_settings(traces, scene_name):
+    """The measurement settings of the scene's traces (the baseline's), checked equal."""
+    from bvhtune.evaluate.measure import trace_settings
+    from bvhtune.tune.store import iter_trace_files
+
+    settings = trace_settings(iter_trace_files(traces))
+    if scene_name not in settings:
+        raise UserError(f"--traces: no trace of scene {scene_name!r} among them "
+                        f"(scenes {sorted(settings)})")
+    return settings[scene_name]
+
+
+def run_confirm(args) -> int:
+    import json
+
+    import pandas as pd
+
+    from bvhtune.contracts import read_table, write_table
+    from bvhtune.evaluate.confirm import confirm
+    from bvhtune.scene import load_scene
+    from bvhtune.scene.cameras import read_cameras
+    from bvhtune.tune.drift import DRIFT_COLUMNS, DriftMonitor
+    from bvhtune.tune.store import write_json_atomic
+
+    candidates = read_table(args.candidates, "confirm_candidates")
+    with open(args.scene) as handle:
+        import yaml
+
+        name = (yaml.safe_load(handle) or {}).get("name", args.scene.stem)
+    settings = _scene_settings(args.traces, name)
+    scene = load_scene(args.scene, detail=settings.detail)
+    cameras = read_cameras(args.cameras)
+    mine = candidates[candidates["scene"].astype(str) == scene.name]
+    objectives = sorted(mine["objective"].unique())
+    job = args.job or f"confirm_{scene.name}"
+    drift = pd.DataFrame(columns=list(DRIFT_COLUMNS))
+    if args.repeats and len(mine):
+        from bvhtune.render.session import RenderSession
+
+        session = RenderSession(scene, width=settings.width, height=settings.height,
+                                max_bounces=settings.max_bounces, seed=settings.render_seed,
+                                threads=settings.threads)
+        first = int(mine["camera"].min())
+        with DriftMonitor(session, cameras[first], job=job, scene=scene.name,
+                          camera_index=first, objectives=objectives,
+                          repeats=args.drift_repeats, frame=settings.frame) as monitor:
+            result = confirm(session, cameras, mine, repeats=args.repeats, seed=args.seed,
+                             frame=settings.frame, warmup=args.warmup,
+                             progress=lambda m: print(m, file=sys.stderr))
+        drift = monitor.table
+    else:
+        result = confirm(None, cameras, mine, repeats=0)
+    out = args.out
+    write_table(result.plan, out / "plan.csv", "confirm_plan")
+    write_table(result.raw, out / "raw.csv", "confirm_scene_raw")
+    write_table(result.medians, out / "medians.csv", "confirm_scene_medians")
+    write_table(drift, args.drift, "drift")
+    write_json_atomic(out / "confirm.json", {
+        "scene": scene.name, "repeats": args.repeats, "seed": args.seed,
+        "warmup": args.warmup, "drift_repeats": args.drift_repeats,
+        "candidates": int(len(mine)),
+        "units": int(result.plan["config_key"].nunique()) if len(result.plan) else 0,
+        "measurements": int(len(result.raw)), "measure_s": result.measure_s,
+        "settings": settings.to_dict(),
+    })
+    print(json.dumps({"scene": scene.name, "measurements": int(len(result.raw)),
+                      "measure_s": round(result.measure_s, 3)}), file=sys.stderr)
+    return 0
+
+
+def run_gather(args) -> int:
+    import pandas as pd
+
+    from bvhtune.contracts import read_table, write_table
+    from bvhtune.tune.drift import DRIFT_COLUMNS, flag_drift
+
+    medians = pd.concat([read_table(p, "confirm_scene_medians") for p in args.medians],
+                        ignore_index=True)
+    raw = pd.concat([read_table(p, "confirm_scene_raw") for p in args.raw], ignore_index=True)
+    drifts = [read_table(p, "drift") for p in args.drift]
+    drifts = [d for d in drifts if len(d)]
+    drift = pd.concat(drifts, ignore_index=True) if drifts else \
+        pd.DataFrame(columns=list(DRIFT_COLUMNS))
+    key = ["scene", "camera", "objective", "label", "split"]
+    medians = medians.sort_values(key, kind="mergesort").reset_index(drop=True)
+    raw = raw.sort_values(["scene", "order"], kind="mergesort").reset_index(drop=True)
+    flagged = flag_drift(drift.astype({"camera": int}) if len(drift) else drift, medians,
+                         spread=args.spread, factor=args.factor)
+    flagged = flagged.sort_values(["job", "objective"], kind="mergesort").reset_index(drop=True)
+    write_table(medians, args.out_medians, "confirmed_medians")
+    write_table(raw, args.out_raw, "confirm_raw")
+    write_table(flagged, args.out_drift, "drift_summary")
+    n = int(flagged["exceeds_spread"].sum()) if len(flagged) else 0
+    print(f"{len(medians)} confirmed values; {n} of {len(flagged)} drift rows exceed the "
+          f"confirmed spread", file=sys.stderr)
+    return 0

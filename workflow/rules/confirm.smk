@@ -1,0 +1,92 @@
+# The confirmation stage (issue 15, docs/confirmation.md): the configurations the §5.1-5.2
+# metrics compare, measured again.  `confirm_candidates` lists, per camera and objective,
+# the recommended configuration, the search's best and every predictor's configuration per
+# split (the profile's own camera normalisation: the other readings keep their single
+# measurements); `confirm` is one timing job per scene that measures every distinct
+# configuration confirm.repeats times in a seeded interleaved order, with a drift probe at
+# its start and end; `confirm_gather` joins the scenes and flags the timing jobs (tune and
+# confirmation) whose drift exceeds the confirmed spread.  confirm.repeats 0: no rules.
+
+if CONFIRMING:
+
+    rule confirm_candidates:
+        """What the confirmation measures, from the evaluation's tables."""
+        input:
+            searches=artifact_path("searches"),
+            predictions=artifact_path("predictions"),
+            code=stage_code("confirm"),
+        output:
+            artifact_path("confirm_candidates"),
+        log:
+            f"{RESULTS}/logs/confirm_candidates.log",
+        conda:
+            CONDA_ENV
+        params:
+            objectives=" ".join(OBJECTIVES),
+        shell:
+            "bvhtune confirm candidates --searches {input.searches}"
+            " --predictions {input.predictions} --objectives {params.objectives}"
+            " --out {output} > {log} 2>&1"
+
+    rule confirm:
+        """One scene's confirmation: R interleaved repeats of every candidate (timing job)."""
+        input:
+            scene=scene_input,
+            cameras=artifact_path("cameras"),
+            candidates=artifact_path("confirm_candidates"),
+            traces=lambda wildcards: scene_traces(wildcards.scene),
+            code=stage_code("confirm"),
+        output:
+            plan=artifact_path("confirm_plan"),
+            raw=artifact_path("confirm_scene_raw"),
+            medians=artifact_path("confirm_scene_medians"),
+            meta=artifact_path("confirm_meta"),
+            drift=drift_file("confirm_{scene}"),
+        log:
+            f"{RESULTS}/logs/{{scene}}/confirm.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/confirm_{{scene}}.tsv"
+        conda:
+            CONDA_ENV
+        threads: timing_threads()
+        resources:
+            **TIMING_RESOURCES,
+            timing=1,
+        params:
+            out=lambda wildcards, output: str(Path(output.plan).parent),
+            repeats=CONFIRM["repeats"],
+            seed=CONFIRM["seed"],
+            drift_repeats=CONFIRM["drift_repeats"],
+        shell:
+            "bvhtune confirm run --scene {input.scene} --cameras {input.cameras}"
+            " --candidates {input.candidates} --traces {input.traces}"
+            " --repeats {params.repeats} --seed {params.seed}"
+            " --drift-repeats {params.drift_repeats} --job confirm_{wildcards.scene}"
+            " --drift {output.drift} --out {params.out} > {log} 2>&1"
+
+    rule confirm_gather:
+        """Every scene's confirmed values, and every timing job's drift, flagged."""
+        input:
+            medians=expand(artifact_path("confirm_scene_medians"), scene=SCENES),
+            raw=expand(artifact_path("confirm_scene_raw"), scene=SCENES),
+            drift=[
+                *[drift_file(job) for job in tune_jobs()],
+                *[drift_file(f"confirm_{scene}") for scene in SCENES],
+            ],
+            code=stage_code("confirm"),
+        output:
+            medians=artifact_path("confirmed_medians"),
+            raw=artifact_path("confirm_raw"),
+            drift=artifact_path("drift_summary"),
+        log:
+            f"{RESULTS}/logs/confirm_gather.log",
+        conda:
+            CONDA_ENV
+        params:
+            spread=CONFIRM["spread"],
+            factor=CONFIRM["factor"],
+        shell:
+            "bvhtune confirm gather --medians {input.medians} --raw {input.raw}"
+            " --drift {input.drift} --spread {params.spread} --factor {params.factor}"
+            " --out-medians {output.medians} --out-raw {output.raw}"
+            " --out-drift {output.drift} > {log} 2>&1"
