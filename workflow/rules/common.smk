@@ -469,3 +469,67 @@ def drift_file(job):
 def confirmed_input():
     """The metrics' confirmed medians, when the confirmation runs (else nothing)."""
     return [artifact_path("confirmed_medians")] if CONFIRMING else []
+
+
+def _trade_scenes(study):
+    """The scenes of a confirmation trade study (confirm.trade / confirm.frame_size) that
+    the profile has; none when the confirmation is off."""
+    if not CONFIRMING:
+        return []
+    return [s for s in CONFIRM[study]["scenes"] if s in SCENES]
+
+
+def confirm_trade_input():
+    """The trade studies' tables the summary reports (none when they are off)."""
+    files = []
+    if _trade_scenes("trade"):
+        files.append(artifact_path("confirm_trade"))
+    if _trade_scenes("frame_size"):
+        files.append(artifact_path("frame_size_agreement"))
+    return files
+
+
+def summary_trust_arguments(wildcards, input):
+    """`bvhtune summary`'s options for issue 15's sections."""
+    args = []
+    drift = [input.drift] if isinstance(input.drift, str) else list(input.drift)
+    if drift:
+        args.append("--drift " + " ".join(drift))
+    if input.confirm_meta:
+        args.append("--confirm-meta " + " ".join(input.confirm_meta))
+    for path in input.trade:
+        option = (
+            "--frame-size" if path.endswith("frame_size.csv") else "--confirm-trade"
+        )
+        args.append(f"{option} {path}")
+    return " ".join(args)
+
+
+# -- which parameters matter (issue 18; constants in sensitivity.smk) ---------------------
+def reduced_cameras(n, m):
+    """``m`` cameras evenly spaced along a path of ``n`` (cell centres): the reduced
+    searches' cameras, which the ranking leaves out (no leak from them into it)."""
+    return sorted({min(n - 1, int((i + 0.5) * n / m)) for i in range(m)})
+
+
+def sens_file(name, scene="{sens_scene}"):
+    return artifact_path(name, scene=scene)
+
+
+def reduced_traces(scene):
+    return [
+        artifact_path(
+            "reduced_trace", scene=scene, objective=o, k=f"{k:02d}", camera=f"{c:04d}"
+        )
+        for o in REDUCED_OBJECTIVES
+        for k in REDUCED_KS
+        for c in REDUCED_CAMERAS
+    ]
+
+
+def sensitivity_summary_input():
+    """The tables summary.md's "Which parameters matter" section reads (none when off)."""
+    if not SENSITIVE:
+        return []
+    files = [sens_file(n, s) for s in SENS_SCENES for n in ("top_sets", "surrogates")]
+    return files + ([artifact_path("reduced_summary")] if REDUCING else [])

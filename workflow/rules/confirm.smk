@@ -90,3 +90,80 @@ if CONFIRMING:
             " --drift {input.drift} --spread {params.spread} --factor {params.factor}"
             " --out-medians {output.medians} --out-raw {output.raw}"
             " --out-drift {output.drift} > {log} 2>&1"
+
+    # The trade, measured (docs/confirmation.md): what a repeat is worth, and what the small
+    # frame costs in ranking agreement.  One timing job per configured scene; the results
+    # are per scene and the summary reports the first scene's (confirm.trade.scenes and
+    # confirm.frame_size.scenes: [car] by default).
+    TRADE = CONFIRM["trade"]
+    FRAME_SIZE = CONFIRM["frame_size"]
+    if _trade_scenes("trade"):
+
+        rule confirm_trade:
+            """R in confirm.trade.repeats on a few cameras: cost and interval width."""
+            input:
+                scene=scene_file(_trade_scenes("trade")[0]),
+                cameras=cameras_csv(_trade_scenes("trade")[0]),
+                candidates=artifact_path("confirm_candidates"),
+                traces=scene_traces(_trade_scenes("trade")[0]),
+                code=stage_code("confirm_trade"),
+            output:
+                table=artifact_path("confirm_trade"),
+                raw=artifact_path("confirm_trade_raw"),
+            log:
+                f"{RESULTS}/logs/confirm_trade.log",
+            benchmark:
+                f"{RESULTS}/benchmarks/confirm_trade.tsv"
+            conda:
+                CONDA_ENV
+            threads: timing_threads()
+            resources:
+                **TIMING_RESOURCES,
+                timing=1,
+            params:
+                cameras=TRADE["cameras_per_scene"],
+                repeats=" ".join(map(str, TRADE["repeats"])),
+                resamples=TRADE["n_resamples"],
+                seed=CONFIRM["seed"],
+            shell:
+                "bvhtune confirm trade --scene {input.scene} --cameras {input.cameras}"
+                " --candidates {input.candidates} --traces {input.traces}"
+                " --camera-count {params.cameras} --repeats {params.repeats}"
+                " --n-resamples {params.resamples} --seed {params.seed}"
+                " --out {output.table} --raw {output.raw} > {log} 2>&1"
+
+    if _trade_scenes("frame_size"):
+
+        rule confirm_frame_size:
+            """A search's top configurations ranked at two frame sizes (Kendall τ)."""
+            input:
+                scene=scene_file(_trade_scenes("frame_size")[0]),
+                cameras=cameras_csv(_trade_scenes("frame_size")[0]),
+                traces=scene_traces(_trade_scenes("frame_size")[0]),
+                code=stage_code("confirm_trade"),
+            output:
+                table=artifact_path("frame_size_agreement"),
+                raw=artifact_path("frame_size_medians"),
+            log:
+                f"{RESULTS}/logs/confirm_frame_size.log",
+            benchmark:
+                f"{RESULTS}/benchmarks/confirm_frame_size.tsv"
+            conda:
+                CONDA_ENV
+            threads: timing_threads()
+            resources:
+                **TIMING_RESOURCES,
+                timing=1,
+            params:
+                cameras=FRAME_SIZE["cameras_per_scene"],
+                top_k=FRAME_SIZE["top_k"],
+                repeats=FRAME_SIZE["repeats"],
+                size=" ".join(map(str, FRAME_SIZE["size"])),
+                objectives=" ".join(OBJECTIVES),
+                seed=CONFIRM["seed"],
+            shell:
+                "bvhtune confirm frame-size --scene {input.scene} --cameras {input.cameras}"
+                " --traces {input.traces} --camera-count {params.cameras}"
+                " --objectives {params.objectives} --top-k {params.top_k}"
+                " --repeats {params.repeats} --size {params.size} --seed {params.seed}"
+                " --out {output.table} --raw {output.raw} > {log} 2>&1"

@@ -37,6 +37,17 @@ rule summary:
             for reading in OTHER_NORMALISATIONS
             for name in ("evaluation_meta", "summary")
         ],
+        # issue 15: every timing job's drift (flagged against the confirmed spread when the
+        # confirmation runs), the confirmation's cost and the trade studies
+        drift=(
+            artifact_path("drift_summary")
+            if CONFIRMING
+            else [drift_file(job) for job in tune_jobs()]
+        ),
+        confirm_meta=(
+            expand(artifact_path("confirm_meta"), scene=SCENES) if CONFIRMING else []
+        ),
+        trade=confirm_trade_input(),
         code=stage_code("summary"),
     output:
         report(
@@ -57,8 +68,9 @@ rule summary:
             if OTHER_NORMALISATIONS
             else ""
         ),
+        trust=summary_trust_arguments,
     shell:
         "bvhtune summary --metrics {params.metrics} --evaluation {input.evaluation}"
         " --scene-info {input.scene_info} --config {input.config}"
         " --estimate {input.estimate} --benchmarks {input.benchmarks}"
-        " {params.normalisations} --out {output} > {log} 2>&1"
+        " {params.normalisations} {params.trust} --out {output} > {log} 2>&1"

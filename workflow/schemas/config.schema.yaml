@@ -270,6 +270,43 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 1.0
+      trade:
+        description: >
+          what a repeat is worth: on a few cameras of a few scenes, max(repeats) interleaved
+          rounds, re-read as R-repeat confirmations (cost and interval width per R); a
+          timing job per scene.  scenes [] turns it off
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          scenes: {type: array, uniqueItems: true, items: {type: string}, default: [car]}
+          cameras_per_scene: {type: integer, minimum: 1, default: 2}
+          repeats:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: integer, minimum: 1}
+            default: [1, 3, 5, 9]
+          n_resamples: {type: integer, minimum: 1, default: 1000}
+      frame_size:
+        description: >
+          how well a search's top configurations keep their ranking at a larger frame: on
+          a few cameras, confirmed at the traces' size and at `size` (Kendall τ); a timing
+          job per scene.  scenes [] turns it off
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          scenes: {type: array, uniqueItems: true, items: {type: string}, default: [car]}
+          cameras_per_scene: {type: integer, minimum: 1, default: 3}
+          top_k: {type: integer, minimum: 2, default: 5}
+          repeats: {type: integer, minimum: 1, default: 3}
+          size:
+            type: array
+            minItems: 2
+            maxItems: 2
+            items: {type: integer, minimum: 1}
+            default: [128, 128]
   intervals:
     description: >
       the 95% bootstrap intervals of the headline numbers (bvhtune.evaluate.intervals):

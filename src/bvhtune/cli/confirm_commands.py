@@ -64,6 +64,37 @@ def register(subparsers) -> None:
                    help="output directory: plan.csv, raw.csv, medians.csv, confirm.json")
     r.set_defaults(func=run_confirm)
 
+    tr = sub.add_parser("trade", help="what a repeat is worth: R in {1,3,5,9} on a few "
+                                      "cameras, cost and interval width (timing job)")
+    _add_session_arguments(tr)
+    tr.add_argument("--candidates", required=True, type=Path, help="`confirm candidates`' table")
+    tr.add_argument("--camera-count", type=arguments.positive_int, default=2,
+                    help="cameras of the scene, evenly spaced along its path (default 2)")
+    tr.add_argument("--repeats", type=arguments.positive_int, nargs="+", default=[1, 3, 5, 9],
+                    help="the repeat counts compared (default 1 3 5 9)")
+    tr.add_argument("--n-resamples", type=arguments.positive_int, default=1000,
+                    help="bootstrap draws of each width (default 1000)")
+    tr.add_argument("--out", required=True, type=Path, help="the trade table (CSV)")
+    tr.add_argument("--raw", required=True, type=Path, help="its raw repeats (CSV)")
+    tr.set_defaults(func=run_trade)
+
+    fs = sub.add_parser("frame-size", help="Kendall τ of a search's top configurations at the "
+                                           "traces' frame size and a larger one (timing job)")
+    _add_session_arguments(fs)
+    fs.add_argument("--camera-count", type=arguments.positive_int, default=3,
+                    help="cameras of the scene, evenly spaced along its path (default 3)")
+    fs.add_argument("--objectives", nargs="+", default=None,
+                    help="objectives (default: those of the traces)")
+    fs.add_argument("--top-k", type=arguments.positive_int, default=5,
+                    help="the search's best distinct configurations ranked (default 5)")
+    fs.add_argument("--repeats", type=arguments.positive_int, default=3,
+                    help="interleaved repeats per configuration and size (default 3)")
+    fs.add_argument("--size", nargs=2, type=arguments.positive_int, default=[128, 128],
+                    metavar=("WIDTH", "HEIGHT"), help="the larger frame (default 128 128, §3.3)")
+    fs.add_argument("--out", required=True, type=Path, help="the agreement table (CSV)")
+    fs.add_argument("--raw", required=True, type=Path, help="the medians at both sizes (CSV)")
+    fs.set_defaults(func=run_frame_size)
+
     g = sub.add_parser("gather", help="join the scenes' confirmations and flag the drift")
     g.add_argument("--medians", required=True, nargs="+", type=Path, help="per-scene medians.csv")
     g.add_argument("--raw", required=True, nargs="+", type=Path, help="per-scene raw.csv")
@@ -188,4 +219,86 @@ def run_gather(args) -> int:
     n = int(flagged["exceeds_spread"].sum()) if len(flagged) else 0
     print(f"{len(medians)} confirmed values; {n} of {len(flagged)} drift rows exceed the "
           f"confirmed spread", file=sys.stderr)
+    return 0
+
+
+def _add_session_arguments(p) -> None:
+    p.add_argument("--scene", required=True, type=Path, help="scene file (YAML)")
+    p.add_argument("--cameras", required=True, type=Path, help="the scene's camera table")
+    arguments.add_trace_arguments(p)
+    p.add_argument("--seed", type=arguments.non_negative_int, default=0,
+                   help="seed of the interleaved order (default 0)")
+
+
+def _session(args, width=None, height=None):
+    """(scene, cameras, settings, session) with the settings of the scene's traces."""
+    import yaml
+
+    from bvhtune.render.session import RenderSession
+    from bvhtune.scene import load_scene
+    from bvhtune.scene.cameras import read_cameras
+
+    with open(args.scene) as handle:
+        name = (yaml.safe_load(handle) or {}).get("name", args.scene.stem)
+    settings = _scene_settings(args.traces, name)
+    scene = load_scene(args.scene, detail=settings.detail)
+    session = RenderSession(scene, width=width or settings.width,
+                            height=height or settings.height,
+                            max_bounces=settings.max_bounces, seed=settings.render_seed,
+                            threads=settings.threads)
+    return scene, read_cameras(args.cameras), settings, session
+
+
+def _spaced(n: int, k: int) -> list[int]:
+    """``k`` camera indices evenly spaced over ``0..n-1`` (the path's start and end)."""
+    import numpy as np
+
+    return sorted({int(round(x)) for x in np.linspace(0, n - 1, min(k, n))})
+
+
+def run_trade(args) -> int:
+    from bvhtune.contracts import read_table, write_table
+    from bvhtune.evaluate.confirm import confirm
+    from bvhtune.evaluate.tradeoff.confirm_repeats import repeats_trade
+
+    scene, cameras, settings, session = _session(args)
+    candidates = read_table(args.candidates, "confirm_candidates")
+    mine = candidates[candidates["scene"].astype(str) == scene.name]
+    picked = [c for c in _spaced(len(cameras), args.camera_count)
+              if c in set(mine["camera"].astype(int))]
+    mine = mine[mine["camera"].astype(int).isin(picked)]
+    result = confirm(session, cameras, mine, repeats=max(args.repeats), seed=args.seed,
+                     frame=settings.frame, warmup=1,
+                     progress=lambda m: print(m, file=sys.stderr))
+    objectives = sorted(mine["objective"].unique())
+    trade = repeats_trade(result.raw, objectives, args.repeats, n_resamples=args.n_resamples,
+                          random_state=args.seed)
+    trade.insert(0, "scene", scene.name)
+    trade.insert(1, "cameras", len(picked))
+    write_table(result.raw, args.raw, "confirm_trade_raw")
+    write_table(trade, args.out, "confirm_trade")
+    return 0
+
+
+def run_frame_size(args) -> int:
+    from bvhtune.contracts import write_table
+    from bvhtune.evaluate.protocol import load_traces
+    from bvhtune.evaluate.tradeoff.confirm_repeats import frame_size_agreement
+    from bvhtune.render.session import RenderSession
+
+    scene, cameras, settings, small = _session(args)
+    width, height = args.size
+    if (width, height) == (settings.width, settings.height):
+        raise UserError(f"--size {width} {height} is the traces' own frame size")
+    large = RenderSession(scene, width=width, height=height, max_bounces=settings.max_bounces,
+                          seed=settings.render_seed, threads=settings.threads)
+    traces, _, _ = load_traces(args.traces)
+    traces = traces[traces["scene"].astype(str) == scene.name]
+    objectives = args.objectives or sorted(traces["objective"].unique())
+    picked = _spaced(len(cameras), args.camera_count)
+    _, medians, agreement = frame_size_agreement(
+        traces, [small, large], cameras, picked, objectives=objectives, top_k=args.top_k,
+        repeats=args.repeats, seed=args.seed)
+    write_table(medians, args.raw, "frame_size_medians")
+    write_table(agreement, args.out, "frame_size_agreement")
     return 0

@@ -132,7 +132,9 @@ def summary(args) -> int:
     path = write_summary(args.out, metrics_dir=args.metrics, evaluation=args.evaluation,
                          scene_info=args.scene_info or (), config=args.config,
                          estimate=args.estimate, benchmarks=args.benchmarks or (),
-                         normalisations=args.normalisations or ())
+                         normalisations=args.normalisations or (),
+                         drift=args.drift or (), confirm_meta=args.confirm_meta or (),
+                         confirm_trade=args.confirm_trade, frame_size=args.frame_size)
     print(path)
     return 0
 
@@ -233,6 +235,15 @@ def register(subparsers) -> None:
     p.add_argument("--normalisations", nargs="+", type=Path, default=None,
                    help="directories of the evaluation under the other camera normalisations "
                         "(each with evaluation/evaluation.json and metrics/summary.csv)")
+    p.add_argument("--drift", nargs="+", type=Path, default=None,
+                   help="the timing jobs' drift (confirm/drift.csv, flagged; or the jobs' own "
+                        "drift tables)")
+    p.add_argument("--confirm-meta", nargs="+", type=Path, default=None,
+                   help="the confirmation jobs' confirm.json (measurements, seconds, R)")
+    p.add_argument("--confirm-trade", type=Path, default=None,
+                   help="`tradeoff confirm-repeats`' table (cost and width per R)")
+    p.add_argument("--frame-size", type=Path, default=None,
+                   help="`tradeoff frame-size`' agreement table")
     p.add_argument("--out", required=True, type=Path, help="markdown file to write")
     p.set_defaults(func=summary)
 

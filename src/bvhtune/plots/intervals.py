@@ -143,3 +143,130 @@ def verdict_markdown(verdicts: pd.DataFrame) -> str:
     for r in verdicts.to_dict("records"):
         lines.append(f"- {r['mark'] + ' ' if r['mark'] else ''}{r['sentence']} ({r['section']})")
     return "\n".join(lines)
+
+
+# -- summary.md sections (bvhtune.plots.summary calls them) ---------------------------------
+def _interval_cell(row, percent: bool) -> str:
+    if row is None or not isinstance(row, dict):
+        return "n/a"
+    text = interval_text(float(row["estimate"]), float(row["low"]), float(row["high"]), percent)
+    return f"{text} {row['mark']}".rstrip()
+
+
+def interval_section(intervals: pd.DataFrame, converged: pd.DataFrame) -> list[str]:
+    """The summary's "Intervals" section: every headline number with its 95% bootstrap
+    interval, confirmed and single (the ``values`` column of ``metrics/intervals.csv`` and
+    ``metrics/converged_intervals.csv``), the mark where the paper's value lies outside,
+    and one sentence per headline number (from the confirmed values when there are)."""
+    from bvhtune.evaluate.intervals import OUTSIDE_MARK
+
+    kinds = [v for v in ("confirmed", "single") if (intervals["values"] == v).any()]
+    verdicts = {v: headline_verdicts(intervals[intervals["values"] == v],
+                                     converged[converged["values"] == v]) for v in kinds}
+    if not kinds or verdicts[kinds[0]].empty:
+        return []
+    key = ["key", "objective", "predictor", "statistic"]
+    first = verdicts[kinds[0]]
+    rows = []
+    for r in first.to_dict("records"):
+        percent = r["key"] in _PERCENT
+        row = {"result": r["sentence"].split(":")[0] if ":" in r["sentence"] else r["key"],
+               "paper": r["paper"]}
+        for kind in kinds:
+            t = verdicts[kind]
+            mask = np.ones(len(t), dtype=bool)
+            for k in key:
+                mask &= (t[k] == r[k]).to_numpy()
+            if r["key"] != "best_overhead_reduction":  # there: each its own best scene
+                mask &= (t["scene"] == r["scene"]).to_numpy()
+            match = t[mask]
+            cell = match.iloc[0].to_dict() if len(match) else None
+            row[kind] = _interval_cell(cell, percent)
+            if cell is not None and r["key"] == "best_overhead_reduction":
+                row[kind] += f" ({cell['scene']})"
+        rows.append(row)
+    confidence = float(intervals["confidence"].iloc[0]) if len(intervals) else 0.95
+    n = int(intervals["n_resamples"].iloc[0]) if len(intervals) else 0
+    columns = [("result", "Headline number"), ("paper", "Paper")]
+    columns += [(k, f"Ours, {k} [{100 * confidence:.0f}% interval]") for k in kinds]
+    lines = ["| " + " | ".join(c[1] for c in columns) + " |",
+             "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(str(r[c[0]]) for c in columns) + " |" for r in rows]
+    intro = (f"Percentile bootstrap intervals ({n} replicates; cameras resampled within "
+             "scenes, crossed with the 80/20 splits; bvhtune.evaluate.intervals). "
+             + ("`confirmed`: from the confirmation's medians (docs/confirmation.md); "
+                "`single`: from single frames, the paper's method (§5.2.1). "
+                if "confirmed" in kinds else
+                "The confirmation is off (confirm.repeats 0): single frames only. ")
+             + f"{OUTSIDE_MARK} marks a paper value outside our interval.")
+    out = ["## Intervals and the paper", "", intro, "", *lines, ""]
+    out += [f"Against the paper ({kinds[0]} values), one sentence per headline number:", "",
+            verdict_markdown(first), ""]
+    return out
+
+
+def drift_section(drift: pd.DataFrame) -> list[str]:
+    """The summary's drift table: per timing job and objective the ratio of its first
+    camera's recommended configuration at the end to the start, and whether it exceeds
+    the confirmed spread (``confirm/drift.csv``; without a confirmation, unflagged)."""
+    if drift is None or drift.empty:
+        return ["## Drift", "", "No timing job measured a drift (every measurement was "
+                "replayed from the cache, or the jobs ran without probes).", ""]
+    flagged = "exceeds_spread" in drift.columns
+    lines = ["| job | objective | start | end | end / start | relative spread | flagged |",
+             "|---|---|---|---|---|---|---|"]
+    for r in drift.to_dict("records"):
+        spread = r.get("relative_spread", float("nan"))
+        spread = "n/a" if spread is None or not np.isfinite(float(spread)) else \
+            f"{100 * float(spread):.1f}%"
+        mark = "**yes**" if flagged and bool(r["exceeds_spread"]) else ("no" if flagged else "-")
+        lines.append(f"| {r['job']} | {r['objective']} | {float(r['start_value']):.4g} | "
+                     f"{float(r['end_value']):.4g} | {float(r['ratio']):.3f} | {spread} | "
+                     f"{mark} |")
+    n = int(drift["exceeds_spread"].sum()) if flagged else 0
+    text = ("Every timing job measures the recommended configuration of its first camera at "
+            "its start and at its end, outside the measurement cache (bvhtune.tune.drift). "
+            "A job is flagged when |end/start − 1| exceeds the relative spread (IQR over "
+            "median) of that configuration's confirmed repeats: its measurements are not "
+            "comparable across the job.")
+    text += (f" {n} of {len(drift)} rows are flagged." if flagged else
+             " Without the confirmation there is no spread to compare with.")
+    return ["## Drift", "", text, "", *lines, ""]
+
+
+def confirmation_section(meta: Sequence[dict], trade: pd.DataFrame | None = None,
+                         frame_size: pd.DataFrame | None = None) -> list[str]:
+    """The summary's lines on what the confirmation measured and cost, and the trade
+    (repeats against interval width, frame size against ranking agreement)."""
+    if not meta:
+        return []
+    measurements = sum(int(m.get("measurements", 0)) for m in meta)
+    units = sum(int(m.get("units", 0)) for m in meta)
+    seconds = sum(float(m.get("measure_s", 0.0)) for m in meta)
+    repeats = sorted({int(m.get("repeats", 0)) for m in meta})
+    out = ["## Confirmation", "",
+           f"{units} distinct configurations (recommended, search best, every predictor's, "
+           f"per camera; identical ones measured once) × R = "
+           f"{', '.join(map(str, repeats))} interleaved repeats = {measurements} "
+           f"measurements in {seconds:.1f} s of measuring, in {len(meta)} timing job(s).", ""]
+    if trade is not None and len(trade):
+        out += ["What a repeat is worth (the confirmation's rounds re-used as R-repeat "
+                "confirmations; bvhtune.evaluate.tradeoff.confirm_repeats):", "",
+                "| objective | R | measurements | cost | relative cost | median relative "
+                "width of a confirmed value |", "|---|---|---|---|---|---|"]
+        for r in trade.to_dict("records"):
+            out.append(f"| {r['objective']} | {int(r['repeats'])} | {int(r['measurements'])} | "
+                       f"{float(r['cost_s']):.2f} s | {float(r['relative_cost']):.2f} | "
+                       f"{100 * float(r['median_relative_width']):.1f}% |")
+        out.append("")
+    if frame_size is not None and len(frame_size):
+        g = frame_size.groupby(["objective", "size_a", "size_b"])
+        out += ["Frame size: Kendall τ of a search's top configurations, ranked at two frame "
+                "sizes (confirmed medians):", "",
+                "| objective | sizes | cameras | median τ | same best |", "|---|---|---|---|---|"]
+        for (objective, a, b), h in g:
+            out.append(f"| {objective} | {a} vs {b} | {len(h)} | "
+                       f"{float(np.nanmedian(h['kendall_tau'])) if h['kendall_tau'].notna().any() else float('nan'):.2f} | "
+                       f"{int(h['same_best'].sum())} of {len(h)} |")
+        out.append("")
+    return out

@@ -373,12 +373,39 @@ def _scene_origins(scene_info: Sequence[str | os.PathLike]) -> str:
     return " and ".join(parts)
 
 
+def _trust_sections(metrics_dir: Path, drift, confirm_meta, confirm_trade,
+                    frame_size) -> list[str]:
+    """Issue 15's sections: the headline numbers with their intervals (confirmed and
+    single), the confirmation's cost and trade, and every timing job's drift
+    (bvhtune.plots.intervals)."""
+    from bvhtune.plots.intervals import confirmation_section, drift_section, interval_section
+
+    out: list[str] = []
+    intervals = metrics_dir / "intervals.csv"
+    if intervals.exists():
+        out += interval_section(read_table(intervals, "intervals"),
+                                read_table(metrics_dir / "converged_intervals.csv",
+                                           "converged_intervals"))
+    trade = read_table(confirm_trade, "confirm_trade") if confirm_trade else None
+    sizes = read_table(frame_size, "frame_size_agreement") if frame_size else None
+    out += confirmation_section([_read_json(Path(m)) for m in confirm_meta], trade, sizes)
+    if drift:
+        paths = [drift] if isinstance(drift, (str, os.PathLike)) else list(drift)
+        tables = [t for t in (read_table(p) for p in paths) if len(t)]
+        out += drift_section(pd.concat(tables, ignore_index=True) if tables else None)
+    return out
+
+
 def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.PathLike,
                      scene_info: Sequence[str | os.PathLike] = (),
                      config: str | os.PathLike | None = None,
                      estimate: str | os.PathLike | None = None,
                      benchmarks: Sequence[str | os.PathLike] = (),
                      normalisations: Sequence[str | os.PathLike] = (),
+                     drift: str | os.PathLike | Sequence[str | os.PathLike] = (),
+                     confirm_meta: Sequence[str | os.PathLike] = (),
+                     confirm_trade: str | os.PathLike | None = None,
+                     frame_size: str | os.PathLike | None = None,
                      machine: dict | None = None, versions: dict | None = None,
                      now: _dt.datetime | None = None) -> str:
     """The whole summary as markdown (see the module docstring).
@@ -432,6 +459,8 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
             f"RAM ({PAPER_MACHINE['section']}), with the original scenes; timings here depend "
             "on this machine and the scenes, so compare shapes and ratios, not "
             "milliseconds.", ""]
+
+    out += _trust_sections(metrics_dir, drift, confirm_meta, confirm_trade, frame_size)
 
     out += ["## Per scene", "",
             "Geometric means over the validation cameras of every split; break-even over the "

@@ -161,22 +161,31 @@ def measure_repeats(traces: pd.DataFrame, measure: RepeatMeasure, *,
                         raw_rows.append({"scene": scene, "camera": int(camera), "trial": trial,
                                          "order": order, "config_key": key, "repeat": r,
                                          "build_s": float(builds[r]),
-                                         "render_s": float(renders[r])})
+                                         "render_s": float(renders[r]),
+                                         # the counters (render_cost): equal in every repeat
+                                         "node_visits": int(m.node_visits),
+                                         "triangle_tests": int(m.triangle_tests)})
             say(f"{scene}, camera {camera}: {len(keys)} configurations x {trials} trials x "
                 f"{n_repeats} repeats")
-    raw = pd.DataFrame(raw_rows, columns=list(RAW_COLUMNS))
+    raw = pd.DataFrame(raw_rows, columns=[*RAW_COLUMNS, "node_visits", "triangle_tests"])
     return raw, pd.DataFrame(candidate_rows)
 
 
-def _prefix_value(builds: Sequence[float], renders: Sequence[float], objective: str) -> float:
-    """The objective's value of a measurement with these repeats (medians, as the session)."""
+def _prefix_value(builds: Sequence[float], renders: Sequence[float], objective: str,
+                  cost: float | None = None) -> float:
+    """The objective's value of a measurement with these repeats (medians, as the session).
+    ``render_cost`` is the measurement's counters (``cost``), equal in every repeat: the
+    deterministic twin (config/cost.yaml) runs this study with nothing to stabilise."""
     build, render = statistics.median(builds), statistics.median(renders)
     if objective == "render_time":
         return float(render)
     if objective == "total_time":
         return float(build + render)
-    raise ValueError(f"objective {objective!r} is not a timing objective; repeats change "
-                     f"only timings (render_cost is deterministic)")
+    if objective == "render_cost" and cost is not None:
+        return float(cost)
+    raise ValueError(f"objective {objective!r} needs the counters node_visits and "
+                     f"triangle_tests in the raw table" if objective == "render_cost" else
+                     f"objective {objective!r} is not an objective of the repeats study")
 
 
 def _tau(a, b) -> float:
@@ -205,7 +214,10 @@ def repeat_stability(raw: pd.DataFrame, candidates: pd.DataFrame,
     if repeats[-1] > available:
         raise ValueError(f"{repeats[-1]} repeats asked for, the measurements have {available}")
     raw = raw.sort_values(["scene", "camera", "trial", "config_key", "repeat"])
-    series = {key: (g["build_s"].to_numpy(), g["render_s"].to_numpy())
+    counted = {"node_visits", "triangle_tests"} <= set(raw.columns)
+    series = {key: (g["build_s"].to_numpy(), g["render_s"].to_numpy(),
+                    float(g["node_visits"].iloc[0] + g["triangle_tests"].iloc[0])
+                    if counted else None)
               for key, g in raw.groupby(["scene", "camera", "trial", "config_key"], sort=False)}
     trials = sorted(raw["trial"].unique())
     stability_rows, retest_rows = [], []
@@ -219,8 +231,8 @@ def repeat_stability(raw: pd.DataFrame, candidates: pd.DataFrame,
             for trial in trials:
                 values, cost = [], 0.0
                 for key in keys:
-                    builds, renders = series[(scene, camera, trial, key)]
-                    values.append(_prefix_value(builds[:r], renders[:r], objective))
+                    builds, renders, counters = series[(scene, camera, trial, key)]
+                    values.append(_prefix_value(builds[:r], renders[:r], objective, counters))
                     # the frames the measurement took: r builds and r renders (total_time
                     # and render_time measurements alike build and render each repeat)
                     cost += float(builds[:r].sum() + renders[:r].sum())
