@@ -90,3 +90,17 @@ tradeoffs:
     repeats: [1, 3, 5]
     trials: 5
     seed: 0
+
+sensitivity:           # which parameters matter (issue 18, docs/sensitivity.md)
+  enabled: true
+  scenes: null
+  objectives: null     # search.objectives and render_cost
+  positions: [start, middle, end]
+  morris: {trajectories: 10, levels: 4, seed: 0}
+  sobol: {base_samples: 2048, trees: 200, folds: 5, r2_threshold: 0.5, share: 0.9, target: log, seed: 0}
+  reduced:
+    ks: [2, 4, 6, 11]
+    cameras_per_scene: 5
+    objectives: null
+    target: log
+    iterations: null

@@ -81,3 +81,17 @@ tradeoffs:
     repeats: [1, 3]
     trials: 2
     seed: 0
+
+sensitivity:
+  enabled: true
+  scenes: null
+  objectives: null
+  positions: [start, middle, end]
+  morris: {trajectories: 2, levels: 4, seed: 0}
+  sobol: {base_samples: 64, trees: 20, folds: 3, r2_threshold: 0.5, share: 0.9, target: log, seed: 0}
+  reduced:
+    ks: [2, 11]
+    cameras_per_scene: 1
+    objectives: null
+    target: log
+    iterations: null

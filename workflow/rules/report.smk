@@ -48,7 +48,8 @@ rule summary:
             expand(artifact_path("confirm_meta"), scene=SCENES) if CONFIRMING else []
         ),
         trade=confirm_trade_input(),
-        code=stage_code("summary"),
+        sensitivity=sensitivity_summary_input(),
+        code=stage_code("summary", "sensitivity"),
     output:
         report(
             artifact_path("summary_md"),
@@ -62,6 +63,9 @@ rule summary:
         CONDA_ENV
     params:
         metrics=lambda wildcards, input: str(Path(input.metrics[0]).parent),
+        sensitivity=lambda wildcards, input: (
+            "--sensitivity " + " ".join(input.sensitivity) if input.sensitivity else ""
+        ),
         normalisations=(
             "--normalisations "
             + " ".join(normalisation_dir(r) for r in OTHER_NORMALISATIONS)
@@ -73,4 +77,4 @@ rule summary:
         "bvhtune summary --metrics {params.metrics} --evaluation {input.evaluation}"
         " --scene-info {input.scene_info} --config {input.config}"
         " --estimate {input.estimate} --benchmarks {input.benchmarks}"
-        " {params.normalisations} {params.trust} --out {output} > {log} 2>&1"
+        " {params.normalisations} {params.sensitivity} {params.trust} --out {output} > {log} 2>&1"

@@ -431,3 +431,91 @@ properties:
             default: [1, 3, 5]
           trials: {type: integer, minimum: 2, default: 3}
           seed: {type: integer, minimum: 0, default: 0}
+  sensitivity:
+    description: >
+      which parameters matter (issue 18, docs/sensitivity.md): Morris elementary effects
+      measured at the start, middle and end cameras (one timing job per scene), Sobol
+      indices on a random-forest surrogate of every measured sample, and Nelder-Mead over
+      each scene's top-k parameters.  enabled false or morris.trajectories 0 turns it off
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled: {type: boolean, default: true}
+      scenes:
+        description: null = every scene
+        oneOf:
+          - {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+          - {type: "null"}
+        default: null
+      objectives:
+        description: >
+          the study's objectives; null = search.objectives and the deterministic twin
+          render_cost (one measurement values all three)
+        oneOf:
+          - {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/objective"}}
+          - {type: "null"}
+        default: null
+      positions:
+        description: the named cameras along the path (besides the whole path)
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [start, middle, end]}
+        default: [start, middle, end]
+      morris:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          trajectories: {type: integer, minimum: 0, default: 6, description: 0 = the study is off}
+          levels: {type: integer, minimum: 2, multipleOf: 2, default: 4}
+          seed: {type: integer, minimum: 0, default: 0}
+      sobol:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          base_samples:
+            description: Saltelli base sample N (a power of two); N (2 d + 2) surrogate evaluations
+            enum: [16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192]
+            default: 512
+          trees: {type: integer, minimum: 1, default: 100}
+          folds: {type: integer, minimum: 2, default: 5}
+          r2_threshold: {type: number, default: 0.5, description: below it the indices are marked unreliable}
+          share: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9}
+          target: {enum: [log, value, gain], default: log}
+          seed: {type: integer, minimum: 0, default: 0}
+      reduced:
+        description: Nelder-Mead over each scene's top-k parameters, the others recommended
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          ks:
+            description: k = 11 is the full search itself (read from the baselines)
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: integer, minimum: 1, maximum: 11}
+            default: [2, 4, 6, 11]
+          cameras_per_scene:
+            description: >
+              searched cameras, evenly spaced along the path and left out of the ranking
+              (0 = no reduced searches)
+            type: integer
+            minimum: 0
+            default: 2
+          objectives:
+            description: timing objectives; null = search.objectives
+            oneOf:
+              - {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/objective"}}
+              - {type: "null"}
+            default: null
+          target: {enum: [log, value, gain], default: log, description: the ranking surrogate's target}
+          iterations:
+            description: null = search.iterations
+            oneOf:
+              - {type: integer, minimum: 1}
+              - {type: "null"}
+            default: null

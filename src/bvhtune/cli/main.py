@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "bvhtune.cli.confirm_commands",
     "bvhtune.cli.plot_commands",
     "bvhtune.cli.tradeoff_commands",
+    "bvhtune.cli.sensitivity_commands",
 )
 
 

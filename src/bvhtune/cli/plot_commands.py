@@ -132,7 +132,7 @@ def summary(args) -> int:
     path = write_summary(args.out, metrics_dir=args.metrics, evaluation=args.evaluation,
                          scene_info=args.scene_info or (), config=args.config,
                          estimate=args.estimate, benchmarks=args.benchmarks or (),
-                         normalisations=args.normalisations or (),
+                         sensitivity=args.sensitivity or (), normalisations=args.normalisations or (),
                          drift=args.drift or (), confirm_meta=args.confirm_meta or (),
                          confirm_trade=args.confirm_trade, frame_size=args.frame_size)
     print(path)
@@ -244,6 +244,9 @@ def register(subparsers) -> None:
                    help="`tradeoff confirm-repeats`' table (cost and width per R)")
     p.add_argument("--frame-size", type=Path, default=None,
                    help="`tradeoff frame-size`' agreement table")
+    p.add_argument("--sensitivity", nargs="+", type=Path, default=None,
+                   help="the sensitivity study's top_sets.csv and surrogates.csv per scene "
+                        "and reduced_summary.csv (issue 18)")
     p.add_argument("--out", required=True, type=Path, help="markdown file to write")
     p.set_defaults(func=summary)
 

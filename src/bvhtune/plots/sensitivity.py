@@ -161,3 +161,66 @@ def draw_interactions(pairs: pd.DataFrame, objective: str, top: int = 5,
     fig.suptitle(f"Most interacting pairs (second-order Sobol on the surrogate), "
                  f"{OBJECTIVE_LABELS[objective]}", fontsize="medium")
     return fig
+
+
+# -- summary.md ------------------------------------------------------------------------------
+def summary_section(files: Sequence) -> list[str]:
+    """The "Which parameters matter" section of ``summary.md`` (markdown lines; none when
+    ``files`` is empty), from the study's tables, told apart by their file names:
+    ``top_sets.csv`` and ``surrogates.csv`` of each scene and ``reduced_summary.csv``.
+
+    Per scene and objective: the parameters carrying 90% of the total-order variance over
+    the path, how that set changes from start to end, unreliable surrogates marked
+    (:func:`bvhtune.evaluate.sensitivity.summary_lines`); then the reduced searches per k
+    (:func:`bvhtune.tune.reduced.reduced_summary_lines`) and whether they reach the full
+    search's roofline in fewer iterations."""
+    from pathlib import Path
+
+    from bvhtune.contracts import read_table
+    from bvhtune.evaluate.sensitivity import summary_lines
+    from bvhtune.tune.reduced import reduced_summary_lines
+
+    tables: dict[str, list[pd.DataFrame]] = {"top_sets": [], "surrogates": [],
+                                             "reduced_summary": []}
+    for file in files:
+        name = Path(file).stem
+        if name not in tables:
+            raise ValueError(f"{file}: not a table of the sensitivity study (expected "
+                             f"{', '.join(f'{n}.csv' for n in tables)})")
+        tables[name].append(read_table(file, name))
+    if not tables["top_sets"]:
+        return []
+    sets = pd.concat(tables["top_sets"], ignore_index=True)
+    out = ["## Which parameters matter (issue 18)", "",
+           "The parameters carrying 90% of the summed total-order Sobol indices over the "
+           "camera path (a random forest fitted to every measured sample of the scene; "
+           "docs/sensitivity.md), and how that set changes between the start, middle and end "
+           "cameras. render_cost is the deterministic twin of the timed objectives.", "",
+           *summary_lines(sets), ""]
+    if tables["surrogates"]:
+        s = pd.concat(tables["surrogates"], ignore_index=True)
+        weak = s[~s["reliable"].astype(bool)]
+        out += [f"Surrogates: held-out R² median {s['r2'].median():.2f} "
+                f"(min {s['r2'].min():.2f}) over {len(s)} scene × objective models; "
+                f"{len(weak)} below the threshold, their indices marked unreliable.", ""]
+    if tables["reduced_summary"]:
+        summary = pd.concat(tables["reduced_summary"], ignore_index=True)
+        out += ["Reduced searches (Nelder–Mead over each scene's top-k parameters, the others "
+                "at the recommended values, on cameras the ranking left out; k = 11 is the "
+                "full search):", "", *reduced_summary_lines(summary), ""]
+        pooled = summary[(summary["scene"] == "all") & (summary["k"] < len(PARAMETER_NAMES))]
+        if len(pooled):
+            faster = pooled[(pooled["reached_share"] > 0)
+                            & (pooled["median_iterations_to_target"]
+                               < pooled["median_full_iterations_to_target"])]
+            full = pooled["geomean_final_roofline_fraction"]
+            out += [("Reduced searches reach 95% of the full search's best in fewer "
+                     "iterations for " + ", ".join(f"{r.objective} top {r.k}"
+                                                    for r in faster.itertuples())
+                     if len(faster) else
+                     "No reduced search reaches 95% of the full search's best in fewer "
+                     "iterations than the full search (median over the searches that reach "
+                     "it)") + f"; their final fraction of the full roofline is "
+                    f"{full.min():.0%} to {full.max():.0%} (geometric means per objective and k).",
+                    ""]
+    return out

@@ -402,6 +402,7 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
                      estimate: str | os.PathLike | None = None,
                      benchmarks: Sequence[str | os.PathLike] = (),
                      normalisations: Sequence[str | os.PathLike] = (),
+                     sensitivity: Sequence[str | os.PathLike] = (),
                      drift: str | os.PathLike | Sequence[str | os.PathLike] = (),
                      confirm_meta: Sequence[str | os.PathLike] = (),
                      confirm_trade: str | os.PathLike | None = None,
@@ -507,6 +508,10 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
                 "search or earlier evaluation had measured:", "",
                 _frame_table(normalisation_rows((summary, info), others)), ""]
 
+    if sensitivity:  # issue 18: which parameters matter (bvhtune.plots.sensitivity)
+        from bvhtune.plots.sensitivity import summary_section
+
+        out += summary_section(sensitivity)
     out += ["## Models", "",
             "Per objective and predictor, over the splits: table entries or candidates, "
             "learned-state bytes, training and query time, and how often the ridge-regression "

@@ -184,12 +184,22 @@ def run_reduced(
     writer: str = "reduced",
     session_factory: Callable[..., Any] | None = None,
     remeasure_repeats: bool = False,
+    ks: Sequence[int] | None = None,
 ) -> list[Path]:
     """Reduced searches of a scene: for every objective in ``parameters`` (objective ->
     the free parameters, e.g. the top-k of the ranking) and every camera, one trace file at
     :func:`reduced_trace_path`, seeded per camera like the baselines
-    (:func:`~bvhtune.tune.baseline.camera_seed`).  An existing trace file of the same run
-    is kept (resume); one of a different run is an error naming it.  Returns the paths."""
+    (:func:`~bvhtune.tune.baseline.camera_seed`).  With ``ks``, ``parameters`` holds each
+    objective's ranking and one search runs per k over its first k parameters (one render
+    session for all of them).  An existing trace file of the same run is kept (resume);
+    one of a different run is an error naming it.  Returns the paths."""
+    searches = []
+    for objective, free in parameters.items():
+        for k in ([len(free)] if ks is None else ks):
+            if not 1 <= int(k) <= len(free):
+                raise ValueError(f"k = {k} for objective {objective!r}: the ranking has "
+                                 f"{len(free)} parameters")
+            searches.append((objective, list(free)[:int(k)]))
     from bvhtune.scene import load_scene
     from bvhtune.scene.cameras import read_cameras
 
@@ -209,7 +219,7 @@ def run_reduced(
         for camera in selected:
             store.refresh()
             indicators = None
-            for objective, free in parameters.items():
+            for objective, free in searches:
                 free = [PARAMETER_NAMES[a] for a in _free_axes(free)]
                 path = reduced_trace_path(out, scene.name, objective, len(free), camera)
                 run = {"iterations": iterations, "seed": _seed_repr(camera_seed(seed, camera)),
