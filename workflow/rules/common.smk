@@ -535,36 +535,6 @@ def sensitivity_summary_input():
     return files + ([artifact_path("reduced_summary")] if REDUCING else [])
 
 
-# -- which parameters matter (issue 18; constants in sensitivity.smk) ---------------------
-def reduced_cameras(n, m):
-    """``m`` cameras evenly spaced along a path of ``n`` (cell centres): the reduced
-    searches' cameras, which the ranking leaves out (no leak from them into it)."""
-    return sorted({min(n - 1, int((i + 0.5) * n / m)) for i in range(m)})
-
-
-def sens_file(name, scene="{sens_scene}"):
-    return artifact_path(name, scene=scene)
-
-
-def reduced_traces(scene):
-    return [
-        artifact_path(
-            "reduced_trace", scene=scene, objective=o, k=f"{k:02d}", camera=f"{c:04d}"
-        )
-        for o in REDUCED_OBJECTIVES
-        for k in REDUCED_KS
-        for c in REDUCED_CAMERAS
-    ]
-
-
-def sensitivity_summary_input():
-    """The tables summary.md's "Which parameters matter" section reads (none when off)."""
-    if not SENSITIVE:
-        return []
-    files = [sens_file(n, s) for s in SENS_SCENES for n in ("top_sets", "surrogates")]
-    return files + ([artifact_path("reduced_summary")] if REDUCING else [])
-
-
 def figure_objective(objective):
     """The objective a figure of the paper shows: its own (render_time for Fig. 6/7,
     total_time for Fig. 9/10), or render_cost in the deterministic twin."""
