@@ -42,6 +42,15 @@ common per-state shift of the exponents, exp(-(ω_i d_i - m)) with m the smalles
 over all candidates, which multiplies every candidate's Q by the same positive factor e^m:
 the arg-max is unchanged, but a state far from every centre, whose features all underflow
 to zero, still gets a defined prediction.  Exact ties go to the first candidate.
+
+**A reduced action space** (issue 18, docs/sensitivity.md): ``action_mask`` marks the
+action coordinates the model learns and chooses (True) and ``fixed_action`` gives the value
+every other coordinate is held at (e.g. the encoding of the recommended configuration).
+The features then live in the space of the state and the free coordinates only (the
+training actions are projected onto it: the reward of a sample is credited to its free
+coordinates), the candidates are projected too (fixed coordinates set, duplicates
+dropped), so every prediction holds the fixed coordinates at ``fixed_action``.  With every
+coordinate free (or no mask) the model is exactly the unmasked one.
 """
 
 from __future__ import annotations
@@ -185,7 +194,8 @@ class _RBFValueModel(BaseEstimator):
 
     def _initialise(self, inputs: np.ndarray, runtimes: np.ndarray) -> None:
         self._check_common_parameters()
-        self.features_ = RBFFeatures(self.n_features, self.width, self.random_state).fit(inputs)
+        self.features_ = RBFFeatures(self.n_features, self.width, self.random_state).fit(
+            self._reduce(inputs))
         self.n_features_in_ = inputs.shape[1]
         if self.reward_scale == "auto":
             reference = float(np.median(runtimes))
@@ -210,6 +220,42 @@ class _RBFValueModel(BaseEstimator):
         rewards_from_runtimes(runtimes, 1.0, np.inf)  # validation only, names the bad row
         return inputs, runtimes
 
+    # -- the action space the model learns and chooses in ---------------------------------------
+    def _set_action_space(self, n_columns: int) -> None:
+        """Check ``action_mask`` / ``fixed_action`` against the inputs' ``n_columns`` and
+        store them as ``action_mask_`` / ``fixed_action_`` (None: every action free)."""
+        mask = getattr(self, "action_mask", None)
+        self.action_mask_ = self.fixed_action_ = None
+        if mask is None:
+            return
+        mask = np.asarray(mask)
+        if mask.ndim != 1 or mask.dtype != bool or not 0 < mask.size < n_columns:
+            raise ValueError(f"action_mask must be a 1-d boolean array with one entry per "
+                             f"action coordinate (fewer than the {n_columns} input "
+                             f"columns), got {getattr(self, 'action_mask')!r}")
+        if not mask.any():
+            raise ValueError("action_mask leaves no action coordinate free")
+        if mask.all():
+            self.action_mask_ = mask.copy()
+            self.fixed_action_ = None
+            return
+        if self.fixed_action is None:
+            raise ValueError("fixed_action is needed where action_mask holds coordinates "
+                             "fixed (the value they are held at)")
+        fixed = np.asarray(self.fixed_action, dtype=np.float64).reshape(-1)
+        if fixed.shape != mask.shape or not np.all(np.isfinite(fixed)):
+            raise ValueError(f"fixed_action must be {mask.size} finite numbers (one per action "
+                             f"coordinate), got {self.fixed_action!r}")
+        self.action_mask_, self.fixed_action_ = mask.copy(), fixed
+
+    def _reduce(self, rows: np.ndarray) -> np.ndarray:
+        """Rows (state, action) as the features see them: the fixed action columns dropped."""
+        mask = getattr(self, "action_mask_", None)
+        if mask is None or mask.all():
+            return rows
+        n_state = rows.shape[1] - mask.size
+        return np.hstack([rows[:, :n_state], rows[:, n_state:][:, mask]])
+
     def rewards(self, runtimes) -> np.ndarray:
         """The scaled, clipped rewards this model learns from for the given runtimes."""
         check_is_fitted(self, "theta_")
@@ -229,6 +275,11 @@ class _RBFValueModel(BaseEstimator):
             raise ValueError(
                 f"candidates have {new.shape[1]} columns, expected {self.candidates_.shape[1]}"
             )
+        if getattr(self, "fixed_action_", None) is not None:
+            if new.shape[1] != self.action_mask_.size:
+                raise ValueError(f"candidates have {new.shape[1]} columns but action_mask "
+                                 f"has {self.action_mask_.size}")
+            new = np.where(self.action_mask_, new, self.fixed_action_)  # held coordinates
         rows = [r for r in self.candidates_] if self.candidates_.size else []
         seen = {r.tobytes() for r in rows}
         for r in new:
@@ -247,7 +298,7 @@ class _RBFValueModel(BaseEstimator):
     def predict_reward(self, X) -> np.ndarray:
         """θ · φ(x) for rows x = (state, action): the estimated (scaled) reward."""
         check_is_fitted(self, "theta_")
-        return self.features_.transform(X) @ self.theta_
+        return self.features_.transform(self._reduce(as_finite_matrix(X, "X"))) @ self.theta_
 
     def _shifted_q(self, states: np.ndarray) -> np.ndarray:
         """Q(s, a) × e^{m(s)} for every state and candidate (arg-max-preserving, see module)."""
@@ -261,7 +312,8 @@ class _RBFValueModel(BaseEstimator):
                 np.repeat(block, n_candidates, axis=0),
                 np.tile(self.candidates_, (block.shape[0], 1)),
             ])
-            exponents = self.features_.exponents(pairs).reshape(block.shape[0], n_candidates, -1)
+            exponents = self.features_.exponents(self._reduce(pairs)).reshape(
+                block.shape[0], n_candidates, -1)
             shift = exponents.min(axis=(1, 2), keepdims=True)
             out[start:start + per_chunk] = np.exp(-(exponents - shift)) @ self.theta_
         return out
@@ -327,6 +379,11 @@ class RBFGreedyGQ(_RBFValueModel):
         ε of the step denominator ε + ||φ||² (keeps it positive when all features underflow).
     random_state : int or None
         Seeds the feature centres and the epoch order.
+    action_mask : None or array-like of bool (n_action,)
+        The action coordinates learned and chosen (True); the others are held at
+        ``fixed_action`` (module docstring, "A reduced action space").  None: all free.
+    fixed_action : None or array-like (n_action,)
+        Where the coordinates ``action_mask`` leaves out are held (unit cube).
 
     Attributes
     ----------
@@ -337,12 +394,14 @@ class RBFGreedyGQ(_RBFValueModel):
     n_samples_seen_ : int
     td_error_curve_ : list of float
         Mean squared TD error of each pass (before its updates).
+    action_mask_, fixed_action_ : ndarray or None
+        The validated action space (None: every coordinate free).
     """
 
     def __init__(self, n_features: int = 100, width: float = 1.0, learning_rate: float = 0.5,
                  n_epochs: int = 20, decay: float = 0.2, step: str = "normalised",
                  shuffle: bool = True, reward_scale="auto", max_reward: float = 1e6,
-                 eps: float = 1e-8, random_state=None):
+                 eps: float = 1e-8, random_state=None, action_mask=None, fixed_action=None):
         self.n_features = n_features
         self.width = width
         self.learning_rate = learning_rate
@@ -354,6 +413,8 @@ class RBFGreedyGQ(_RBFValueModel):
         self.max_reward = max_reward
         self.eps = eps
         self.random_state = random_state
+        self.action_mask = action_mask
+        self.fixed_action = fixed_action
 
     def _check_parameters(self) -> None:
         if self.step not in STEP_RULES:
@@ -391,9 +452,10 @@ class RBFGreedyGQ(_RBFValueModel):
         """
         self._check_parameters()
         inputs, runtimes = self._samples(X, y)
+        self._set_action_space(inputs.shape[1])
         self._initialise(inputs, runtimes)
         self.td_error_curve_ = []
-        phi = self.features_.transform(inputs)
+        phi = self.features_.transform(self._reduce(inputs))
         rewards = self.rewards(runtimes)
         rng = np.random.default_rng(self.random_state)
         for epoch in range(int(self.n_epochs)):
@@ -408,11 +470,12 @@ class RBFGreedyGQ(_RBFValueModel):
         self._check_parameters()
         if not hasattr(self, "theta_"):
             inputs, runtimes = self._samples(X, y)
+            self._set_action_space(inputs.shape[1])
             self._initialise(inputs, runtimes)
             self.td_error_curve_ = []
         else:
             inputs, runtimes = self._samples(X, y, self.n_features_in_)
-        phi = self.features_.transform(inputs)
+        phi = self.features_.transform(self._reduce(inputs))
         self._pass(phi, self.rewards(runtimes), np.arange(len(runtimes)), self.learning_rate)
         if candidates is not None:
             self.add_candidates(candidates)
@@ -442,7 +505,7 @@ class RidgeOracle(_RBFValueModel):
             raise ValueError(f"alpha must be a non-negative finite number, got {self.alpha!r}")
         inputs, runtimes = self._samples(X, y)
         self._initialise(inputs, runtimes)
-        phi = self.features_.transform(inputs)
+        phi = self.features_.transform(self._reduce(inputs))
         ridge = Ridge(alpha=self.alpha, fit_intercept=False).fit(phi, self.rewards(runtimes))
         self.theta_ = np.asarray(ridge.coef_, dtype=np.float64)
         self.n_samples_seen_ = len(runtimes)
