@@ -333,6 +333,15 @@ _MEASURED = ("feasible:bool", "build_s:float", "render_s:float", "node_visits:in
              "triangle_tests:int", "rays:int")
 #: what one measurement holds (one build + one frame, §5.2.1), in every table that has one
 MEASUREMENT_COLUMNS = tuple(spec.partition(":")[0] for spec in _MEASURED)
+#: columns that are wall-clock by definition (seconds measured, not computed): every
+#: column named ``*_s`` (and its ``*_s_single`` twin) and ``relative_cost`` (a ratio of
+#: measured seconds).  The deterministic twin (config/cost.yaml) compares every other
+#: column of every table byte for byte, except :data:`RUN_ORDER_COLUMNS`.
+WALL_CLOCK_COLUMNS = ("*_s", "*_s_single", "relative_cost")
+#: provenance that depends on which job ran first, not on the seeds: ``measured`` (the
+#: sensitivity study's: measured by this job, or replayed from the cache another job
+#: filled before it)
+RUN_ORDER_COLUMNS = ("measured",)
 _TRACE = ("scene:str", "camera:int", "objective:str", "iteration:int", "@parameters",
           *_MEASURED, "value:float", "best_value:float", "@indicators", "@states")
 

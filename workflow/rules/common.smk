@@ -174,12 +174,18 @@ def _check_config():
                 f"config figures.{figure}.{key}: {FIGURES[figure][key]!r} is not searched "
                 f"(search.objectives is {OBJECTIVES})"
             )
-    for objective in ("render_time", "total_time"):
-        if objective not in OBJECTIVES:
-            raise ValueError(
-                f"config search.objectives must contain {objective!r}: the figures "
-                f"(Fig. 2, 4, 6, 7, 9, 10) compare both of the paper's objectives"
-            )
+    missing = [o for o in ("render_time", "total_time") if o not in OBJECTIVES]
+    if missing and OBJECTIVES != ["render_cost"]:
+        raise ValueError(
+            f"config search.objectives must contain {missing[0]!r}: the figures "
+            f"(Fig. 2, 4, 6, 7, 9, 10) compare both of the paper's objectives (or be "
+            f"[render_cost] alone: the deterministic twin, config/cost.yaml)"
+        )
+    if missing:
+        note(
+            "search.objectives is [render_cost]: the deterministic twin (config/cost.yaml); "
+            "Fig. 6/7 and 9/10 show render_cost"
+        )
     n_train = round(EVALUATION["train_fraction"] * N_CAMERAS)
     if not 1 <= n_train < N_CAMERAS:
         raise ValueError(

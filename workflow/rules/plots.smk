@@ -36,7 +36,8 @@ rule fig4:
     """Fig. 4: speedup of the converged configuration over the recommended one (§5.1)."""
     input:
         table=artifact_path("converged_speedups"),
-        code=stage_code("figures", "converged"),
+        intervals=artifact_path("converged_intervals"),
+        code=stage_code("figures", "converged", "intervals"),
     output:
         png=report(
             figure("fig4")[0],
@@ -53,7 +54,8 @@ rule fig4:
     params:
         scenes=" ".join(SCENES),
     shell:
-        "bvhtune plot converged --converged {input.table} --scenes {params.scenes}"
+        "bvhtune plot converged --converged {input.table} --intervals {input.intervals}"
+        " --scenes {params.scenes}"
         " --out {output} > {log} 2>&1"
 
 
@@ -114,7 +116,7 @@ rule fig6:
         CONDA_ENV
     params:
         scenes=" ".join(SCENES),
-        objective="render_time",
+        objective=figure_objective("render_time"),
     shell:
         "bvhtune plot speedup --metrics {input.metrics} --objective {params.objective}"
         " --scenes {params.scenes} --out {output} > {log} 2>&1"
@@ -141,7 +143,7 @@ rule fig7:
         CONDA_ENV
     params:
         scenes=" ".join(SCENES),
-        objective="render_time",
+        objective=figure_objective("render_time"),
     shell:
         "bvhtune plot roofline --metrics {input.metrics} --objective {params.objective}"
         " --scenes {params.scenes} --out {output} > {log} 2>&1"
@@ -184,7 +186,7 @@ use rule fig6 as fig9 with:
     log:
         f"{RESULTS}/logs/figures/fig9.log",
     params:
-        objective="total_time",
+        objective=figure_objective("total_time"),
 
 
 use rule fig7 as fig10 with:
@@ -199,7 +201,7 @@ use rule fig7 as fig10 with:
     log:
         f"{RESULTS}/logs/figures/fig10.log",
     params:
-        objective="total_time",
+        objective=figure_objective("total_time"),
 
 
 rule previews:

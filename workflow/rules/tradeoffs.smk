@@ -81,11 +81,6 @@ for _study, _objectives in TRADEOFF_OBJECTIVES.items():
             f"{sorted(set(_objectives) - set(OBJECTIVES))} are not searched "
             f"(search.objectives is {OBJECTIVES})"
         )
-if "render_cost" in TRADEOFF_OBJECTIVES["repeats"]:
-    raise ValueError(
-        "config tradeoffs.repeats.objectives: render_cost is deterministic; repeats only "
-        "change timings"
-    )
 #: --scenes of each study's figure: the drawing order of its panels
 STUDY_SCENES = {
     "frontier": f"--scenes {' '.join(SCENES)}",

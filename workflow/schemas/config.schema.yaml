@@ -416,9 +416,11 @@ properties:
               - {type: "null"}
             default: null
           objectives:
-            description: timing objectives only; null = search.objectives
+            description: >
+              null = search.objectives; render_cost (the deterministic twin) re-measures
+              with nothing to stabilise
             oneOf:
-              - {type: array, minItems: 1, uniqueItems: true, items: {enum: [render_time, total_time]}}
+              - {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/$defs/objective"}}
               - {type: "null"}
             default: null
           cameras_per_scene: {type: integer, minimum: 1, default: 1}

@@ -124,6 +124,17 @@ def run_candidates(args) -> int:
     return 0
 
 
+def _scene_name(path: Path) -> str:
+    """The scene's name without loading it (its settings, the detail among them, come from
+    the traces): a scene file's ``name`` (default its stem), a mesh file's stem."""
+    if path.suffix.lower() in (".yaml", ".yml"):
+        import yaml
+
+        with open(path) as handle:
+            return str((yaml.safe_load(handle) or {}).get("name", path.stem))
+    return path.stem
+
+
 def _scene_settings(traces, scene_name):
     """The measurement settings of the scene's traces (the baseline's), checked equal."""
     from bvhtune.evaluate.measure import trace_settings
@@ -149,11 +160,7 @@ def run_confirm(args) -> int:
     from bvhtune.tune.store import write_json_atomic
 
     candidates = read_table(args.candidates, "confirm_candidates")
-    with open(args.scene) as handle:
-        import yaml
-
-        name = (yaml.safe_load(handle) or {}).get("name", args.scene.stem)
-    settings = _scene_settings(args.traces, name)
+    settings = _scene_settings(args.traces, _scene_name(args.scene))
     scene = load_scene(args.scene, detail=settings.detail)
     cameras = read_cameras(args.cameras)
     mine = candidates[candidates["scene"].astype(str) == scene.name]
@@ -232,15 +239,11 @@ def _add_session_arguments(p) -> None:
 
 def _session(args, width=None, height=None):
     """(scene, cameras, settings, session) with the settings of the scene's traces."""
-    import yaml
-
     from bvhtune.render.session import RenderSession
     from bvhtune.scene import load_scene
     from bvhtune.scene.cameras import read_cameras
 
-    with open(args.scene) as handle:
-        name = (yaml.safe_load(handle) or {}).get("name", args.scene.stem)
-    settings = _scene_settings(args.traces, name)
+    settings = _scene_settings(args.traces, _scene_name(args.scene))
     scene = load_scene(args.scene, detail=settings.detail)
     session = RenderSession(scene, width=width or settings.width,
                             height=height or settings.height,

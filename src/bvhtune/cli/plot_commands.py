@@ -82,7 +82,9 @@ def plot_converged(args) -> int:
     from bvhtune.contracts import read_table
 
     table = read_table(args.converged, "converged_speedups")
-    return _save(draw_converged_speedups(table, args.scenes), args)
+    intervals = None if args.intervals is None else read_table(args.intervals,
+                                                              "converged_intervals")
+    return _save(draw_converged_speedups(table, args.scenes, intervals), args)
 
 
 def plot_example(args) -> int:
@@ -171,6 +173,8 @@ def register(subparsers) -> None:
     p = figures.add_parser("converged", help="Fig. 4: converged vs. recommended "
                                              "configuration per scene (§5.1)")
     _add_table(p, "--converged", "converged_speedups")
+    p.add_argument("--intervals", type=Path, default=None,
+                   help="converged_intervals.csv: each median's 95%% bootstrap interval")
     _add_scenes(p)
     _add_out(p)
     p.set_defaults(func=plot_converged)

@@ -22,8 +22,8 @@ __all__ = ["CONVERGED_COLUMNS", "draw_converged_speedups", "grouped_boxes"]
 
 CONVERGED_COLUMNS = ("scene", "camera", "objective", "speedup")
 
-#: Fig. 4 compares the two objectives of the paper
-_OBJECTIVES = ("render_time", "total_time")
+#: Fig. 4 compares the two objectives of the paper (render_cost: the deterministic twin)
+_OBJECTIVES = ("render_time", "total_time", "render_cost")
 
 
 def grouped_boxes(ax, groups: Sequence[str], series: dict[str, list[np.ndarray]],
@@ -59,8 +59,37 @@ def grouped_boxes(ax, groups: Sequence[str], series: dict[str, list[np.ndarray]]
     return drawn
 
 
-def draw_converged_speedups(speedups: pd.DataFrame, scenes: Sequence[str] | None = None):
-    """Box plots of the converged speedup per scene, both objectives side by side."""
+def _draw_median_intervals(ax, intervals: pd.DataFrame, order, objectives, drawn) -> None:
+    """Each box's median with its 95% bootstrap interval (``converged_intervals.csv``, the
+    confirmed values where there are), as an error bar on the box."""
+    from bvhtune.plots.intervals import draw_interval
+
+    values = "confirmed" if (intervals["values"] == "confirmed").any() else "single"
+    part = intervals[(intervals["statistic"] == "median_speedup")
+                     & (intervals["values"] == values)]
+    width = 0.8
+    step = width / len(objectives)
+    for j, o in enumerate(objectives):
+        if o not in drawn:
+            continue
+        xs, est, low, high = [], [], [], []
+        for i, scene in enumerate(order):
+            row = part[(part["objective"] == o) & (part["scene"] == scene)]
+            if len(row):
+                xs.append(i - width / 2 + step * (j + 0.5))
+                est.append(float(row["estimate"].iloc[0]))
+                low.append(float(row["low"].iloc[0]))
+                high.append(float(row["high"].iloc[0]))
+        if xs:
+            draw_interval(ax, xs, est, low, high, color="black", markersize=3, lw=1.2,
+                          label=f"median, {int(100 * part['confidence'].iloc[0])}% interval"
+                          f" ({values})" if j == 0 else None)
+
+
+def draw_converged_speedups(speedups: pd.DataFrame, scenes: Sequence[str] | None = None,
+                            intervals: pd.DataFrame | None = None):
+    """Box plots of the converged speedup per scene, both objectives side by side; with
+    ``intervals`` (``converged_intervals.csv``) each median's 95% bootstrap interval."""
     require_rows(speedups, "the converged speedups")
     order = scene_order(speedups["scene"], scenes)
     objectives = [o for o in _OBJECTIVES if (speedups["objective"] == o).any()]
@@ -71,6 +100,8 @@ def draw_converged_speedups(speedups: pd.DataFrame, scenes: Sequence[str] | None
     fig, (ax,) = new_figure(height=3.8)
     fig.boxes = grouped_boxes(ax, order, series, OBJECTIVE_COLOURS,
                               {o: f"minimising {OBJECTIVE_LABELS[o]}" for o in objectives})
+    if intervals is not None and len(intervals):
+        _draw_median_intervals(ax, intervals, order, objectives, fig.boxes)
     ax.axhline(1.0, color="grey", lw=0.8, ls="--")
     ax.set_ylabel("Speedup over recommended")
     ax.grid(axis="y", alpha=0.3)

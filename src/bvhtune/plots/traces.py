@@ -64,7 +64,9 @@ def draw_tuning_traces(traces: pd.DataFrame, recommended: pd.DataFrame, scene: s
     one = traces[(traces["scene"].astype(str) == scene) & (traces["camera"] == int(camera))]
     require_rows(one, f"scene {scene!r}, camera {camera} in the trace table")
     searches = {}
-    for objective in _SEARCHES:
+    # the deterministic twin (config/cost.yaml) searched render_cost alone: draw that
+    present = [o for o in (*_SEARCHES, "render_cost") if (one["objective"] == o).any()]
+    for objective in present or _SEARCHES:
         rows = one[one["objective"] == objective].sort_values("iteration")
         searches[objective] = measured_times(require_rows(
             rows, f"the {objective} search of scene {scene!r}, camera {camera}"))
