@@ -91,8 +91,8 @@ sensitivity:           # which parameters matter (issue 18, docs/sensitivity.md)
   scenes: null         # every scene
   objectives: null     # search.objectives and the deterministic twin render_cost (free: one measurement values all three)
   positions: [start, middle, end]
-  morris: {trajectories: 6, levels: 4, seed: 0}   # paper profile: 10 trajectories
-  sobol: {base_samples: 512, trees: 100, folds: 5, r2_threshold: 0.5, share: 0.9, target: log, seed: 0}
+  morris: {trajectories: 4, levels: 4, seed: 0}   # 3 x 49 points per scene ~ two cameras' baselines; paper profile: 10
+  sobol: {base_samples: 512, trees: 50, folds: 3, r2_threshold: 0.5, share: 0.9, target: log, seed: 0}
   reduced:             # Nelder-Mead over the top-k parameters (timing job per scene)
     ks: [2, 4, 6, 11]  # 11 is the full search itself, read from the baselines
     cameras_per_scene: 2   # evenly spaced, left out of the ranking; paper profile: 5

@@ -166,3 +166,43 @@ def test_iterations_to_the_target_and_the_final_fraction():
     assert pd.isna(never.iterations_to_target)
     with pytest.raises(ValueError, match="target"):
         reduced_metrics(reduced, full, target=1.5)
+
+
+def test_reduced_searches_and_the_reduced_rbf_on_the_frontier():
+    """frontier_rows places reduced searches (k < 11) and the RBF on the reduced action
+    space against the full search's roofline, on rows of split -1."""
+    from bvhtune.evaluate.tradeoff.frontier import frontier_rows, summarise_frontier
+
+    measured = {"feasible": True, "build_s": 1.0, "render_s": 1.0, "node_visits": 6,
+                "triangle_tests": 4, "rays": 1}  # render_cost 10
+    key = {"scene": "s", "camera": 0, "objective": "render_cost"}
+    searches = pd.DataFrame([{**key, "iteration": i, "feasible": True, "value": v,
+                              **{c: measured[c] for c in ("build_s", "render_s")}}
+                             for i, v in enumerate([10.0, 8.0, 5.0, 6.0])])
+    recommended = pd.DataFrame([{"scene": "s", "camera": 0, **measured}])
+    predictions = pd.DataFrame([{**key, "split": 0, "predictor": "nearest",
+                                 "feasible": True, "value": 7.0}])
+    reduced = pd.DataFrame([{**key, "iteration": i, "feasible": bool(np.isfinite(v)),
+                             "value": v, "k": 2, "parameters": "quality,maxLeafSize"}
+                            for i, v in enumerate([9.0, np.nan, 5.2, 5.1])])
+    reduced_rec = pd.DataFrame([{**key, "k": 2, **measured}])
+    rbf = pd.DataFrame([{**key, "k": 2, "predictor": "rbf_reduced", "feasible": True,
+                         "value": 6.0},
+                        {**key, "k": 11, "predictor": "rbf_reduced", "feasible": False,
+                         "value": np.nan}])
+    table = frontier_rows(searches, recommended, predictions, caps=[2],
+                          reduced=(reduced, reduced_rec), reduced_predictions=rbf)
+    mine = table[table["strategy"].str.startswith("reduced")].set_index(
+        ["strategy", "k", "iterations"])
+    assert (mine["split"] == -1).all()
+    last = mine.loc[("reduced_search", 2, 4)]
+    assert last["reached_value"] == 5.1
+    assert last["roofline_fraction"] == pytest.approx(5.0 / 5.1)
+    # the infeasible frame costs the recommended configuration's (10)
+    assert last["cumulative_time"] == pytest.approx(9.0 + 10.0 + 5.2 + 5.1)
+    pred = table[(table["strategy"] == "reduced_prediction")].set_index("k")
+    assert pred.loc[2, "roofline_fraction"] == pytest.approx(5.0 / 6.0)
+    assert pred.loc[2, "overhead"] == pytest.approx(4 * 6.0 / (4 * 5.0) - 1)
+    assert pred.loc[11, "reached_value"] == 10.0  # infeasible: the recommended frame
+    summary = summarise_frontier(table)
+    assert {2, 11} <= set(summary.loc[summary["strategy"] == "reduced_prediction", "k"])

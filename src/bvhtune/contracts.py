@@ -641,6 +641,15 @@ for _item in (
     Artifact("reduced_trace", "reduced/{scene}/{objective}/k{k}/camera_{camera}.json",
              "reduced", kind="trace",
              doc="one reduced search (top-k parameters; `{k}` 2 and `{camera}` 4 digits)"),
+    Artifact("reduced_rbf", "reduced/{scene}/rbf_predictions.csv", "reduced",
+             title="reduced RBF prediction",
+             columns=("scene:str", "camera:int", "objective:str", "k:int", "parameters:str",
+                      "predictor:str", "config_key:str", "@parameters", "feasible:bool",
+                      "build_s:float", "render_s:float", "node_visits:any",
+                      "triangle_tests:any", "rays:any", "value:float"),
+             key=("scene", "camera", "objective", "k"),
+             doc="the RBF model on each reduced action space, queried at the searched "
+                 "cameras and measured (k = 11: unmasked)"),
     Artifact("reduced_traces", "reduced/reduced_traces.csv", "reduced_metrics",
              title="reduced trace",
              columns=(*_TRACE, "k:int", "parameters:str"),
@@ -665,6 +674,12 @@ for _item in (
                       "median_full_iterations_to_target:float",
                       "geomean_final_roofline_fraction:float"),
              key=("scene", "objective", "k"), doc="the reduced searches per scene and pooled"),
+    Artifact("reduced_rbf_summary", "reduced/reduced_rbf_summary.csv", "reduced_metrics",
+             title="reduced RBF summary",
+             columns=("scene:str", "objective:str", "predictor:str", "k:int", "cameras:int",
+                      "geomean_roofline_fraction:float"),
+             key=("scene", "objective", "predictor", "k"),
+             doc="the RBF on the reduced action spaces: fraction of the full roofline"),
 ):
     register(_item)
 del _item, _PARAMETER

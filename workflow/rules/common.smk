@@ -538,7 +538,18 @@ def sensitivity_summary_input():
     if not SENSITIVE:
         return []
     files = [sens_file(n, s) for s in SENS_SCENES for n in ("top_sets", "surrogates")]
-    return files + ([artifact_path("reduced_summary")] if REDUCING else [])
+    reduced = [artifact_path("reduced_summary"), artifact_path("reduced_rbf_summary")]
+    return files + (reduced if REDUCING else [])
+
+
+def sensitivity_frontier_input():
+    """The reduced searches' tables and the reduced RBF's predictions, for the trade-off
+    frontier (none when the reduced searches are off)."""
+    if not REDUCING:
+        return []
+    return [artifact_path("reduced_traces"), artifact_path("reduced_recommended")] + [
+        sens_file("reduced_rbf", s) for s in SENS_SCENES
+    ]
 
 
 def figure_objective(objective):

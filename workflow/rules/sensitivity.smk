@@ -6,7 +6,8 @@
 #                        the scene (traces and Morris); the reduced searches' ranking from
 #                        the samples of every camera but the searched ones; computes only
 #   reduced              Nelder-Mead over each scene's top-k parameters, the others at the
-#                        recommended values, on cameras left out of the ranking: timing job
+#                        recommended values, on cameras left out of the ranking, and the RBF
+#                        model trained and queried on each reduced action space: timing job
 #   reduced_metrics      the reduced searches against the full ones (k = 11: the full search)
 #   fig_sensitivity      heatmap (Morris mu*, sigma), ranks along the path, interacting pairs
 #
@@ -189,9 +190,11 @@ if REDUCING:
             scene=lambda wildcards: scene_file(wildcards.sens_scene),
             cameras=cameras_csv("{sens_scene}"),
             ranking=sens_file("ranking"),
+            traces=artifact_path("traces"),
             code=stage_code("reduced"),
         output:
-            reduced_traces("{sens_scene}"),
+            traces=reduced_traces("{sens_scene}"),
+            rbf=sens_file("reduced_rbf"),
         log:
             f"{RESULTS}/logs/{{sens_scene}}/reduced.log",
         benchmark:
@@ -203,7 +206,7 @@ if REDUCING:
             **TIMING_RESOURCES,
             timing=1,
         params:
-            out=lambda wildcards, output: str(Path(output[0]).parents[4]),
+            out=lambda wildcards, output: str(Path(output.traces[0]).parents[4]),
             cache=CACHE,
             ks=" ".join(f"--k {k}" for k in REDUCED_KS),
             cameras=" ".join(f"--camera {c}" for c in REDUCED_CAMERAS),
@@ -212,12 +215,16 @@ if REDUCING:
             seed=SEARCH["seed"],
             measurement=lambda wildcards: measurement_arguments(wildcards.sens_scene),
             remeasure=remeasure_argument(),
+            rbf=rbf_arguments(),
+            rbf_seed=EVALUATION["seed"],
         shell:
             "bvhtune sensitivity reduced --scene {input.scene} --cameras {input.cameras}"
             " --ranking {input.ranking} {params.ks} {params.cameras} {params.objectives}"
             " --iterations {params.iterations} --seed {params.seed} {params.measurement}"
             " {params.remeasure} --cache {params.cache}"
-            " --writer reduced-{wildcards.sens_scene} --out {params.out} > {log} 2>&1"
+            " --writer reduced-{wildcards.sens_scene} --out {params.out}"
+            " --traces {input.traces} --rbf-predictions {output.rbf} {params.rbf}"
+            " --rbf-seed {params.rbf_seed} > {log} 2>&1"
 
     rule reduced_metrics:
         """The reduced searches against the full ones: iterations to 95% of the full best
@@ -226,6 +233,7 @@ if REDUCING:
             reduced=[path for scene in SENS_SCENES for path in reduced_traces(scene)],
             traces=artifact_path("traces"),
             recommended=artifact_path("recommended_traces"),
+            rbf=[sens_file("reduced_rbf", scene) for scene in SENS_SCENES],
             code=stage_code("reduced_metrics"),
         output:
             **artifacts(
@@ -233,6 +241,7 @@ if REDUCING:
                 "reduced_recommended",
                 "reduced_metrics",
                 "reduced_summary",
+                "reduced_rbf_summary",
             ),
         log:
             f"{RESULTS}/logs/reduced_metrics.log",
@@ -247,4 +256,5 @@ if REDUCING:
             " --reduced-traces {output.reduced_traces}"
             " --reduced-recommended {output.reduced_recommended}"
             " --metrics {output.reduced_metrics} --summary {output.reduced_summary}"
+            " --rbf-predictions {input.rbf} --rbf-summary {output.reduced_rbf_summary}"
             " > {log} 2>&1"

@@ -147,6 +147,8 @@ rule tradeoff_frontier:
             for name in ("searches", "evaluation_recommended", "predictions")
         ],
         hybrid=artifact_path("hybrid_run"),
+        # issue 18: reduced searches and the RBF on the reduced action spaces
+        reduced=sensitivity_frontier_input(),
         code=stage_code("tradeoffs"),
     output:
         **artifacts("frontier", "frontier_summary"),
@@ -158,10 +160,13 @@ rule tradeoff_frontier:
         out=lambda wildcards, output: str(Path(output[0]).parent),
         caps=" ".join(map(str, TRADEOFFS["iteration_caps"])),
         epsilons=" ".join(map(str, TRADEOFFS["epsilons"])),
+        reduced=lambda wildcards, input: (
+            "--reduced " + " ".join(input.reduced) if input.reduced else ""
+        ),
     shell:
         "bvhtune tradeoff frontier --evaluation {input.evaluation}"
         " --hybrid-run {input.hybrid} --caps {params.caps} --epsilons {params.epsilons}"
-        " --out {params.out} > {log} 2>&1"
+        " {params.reduced} --out {params.out} > {log} 2>&1"
 
 
 rule tradeoff_model_size:

@@ -470,7 +470,7 @@ properties:
         additionalProperties: false
         default: {}
         properties:
-          trajectories: {type: integer, minimum: 0, default: 6, description: 0 = the study is off}
+          trajectories: {type: integer, minimum: 0, default: 4, description: 0 = the study is off}
           levels: {type: integer, minimum: 2, multipleOf: 2, default: 4}
           seed: {type: integer, minimum: 0, default: 0}
       sobol:
@@ -482,8 +482,8 @@ properties:
             description: Saltelli base sample N (a power of two); N (2 d + 2) surrogate evaluations
             enum: [16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192]
             default: 512
-          trees: {type: integer, minimum: 1, default: 100}
-          folds: {type: integer, minimum: 2, default: 5}
+          trees: {type: integer, minimum: 1, default: 50}
+          folds: {type: integer, minimum: 2, default: 3}
           r2_threshold: {type: number, default: 0.5, description: below it the indices are marked unreliable}
           share: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9}
           target: {enum: [log, value, gain], default: log}

@@ -130,6 +130,16 @@ def register(subparsers) -> None:
     p.add_argument("--writer", default="reduced", help="name of this run's cache segment")
     p.add_argument("--out", required=True, type=Path,
                    help="results directory (traces at OUT/reduced/<scene>/<objective>/k<KK>/)")
+    p.add_argument("--traces", type=Path, default=None,
+                   help="the trace table (traces.csv): with --rbf-predictions, the RBF "
+                        "model's training samples (every camera but the searched ones)")
+    p.add_argument("--rbf-predictions", type=Path, default=None,
+                   help="also train the RBF model on each reduced action space (and on all "
+                        "eleven parameters), query it at the searched cameras, measure its "
+                        "configurations and write them here")
+    p.add_argument("--rbf-seed", type=arguments.non_negative_int, default=0,
+                   help="random_state of the RBF models (default 0)")
+    arguments.add_rbf_arguments(p)
     p.set_defaults(func=run_reduced_searches)
 
     p = sub.add_parser("reduced-metrics", help="the reduced searches against the full ones")
@@ -145,6 +155,10 @@ def register(subparsers) -> None:
     for name in ("reduced-traces", "reduced-recommended", "metrics", "summary"):
         p.add_argument(f"--{name}", required=True, type=Path,
                        help=f"the {name.replace('-', ' ')} table to write")
+    p.add_argument("--rbf-predictions", nargs="+", type=Path, default=None,
+                   help="the scenes' rbf_predictions.csv (`sensitivity reduced`)")
+    p.add_argument("--rbf-summary", type=Path, default=None,
+                   help="their summary against the full roofline, to write")
     p.set_defaults(func=run_reduced_metrics)
 
     p = sub.add_parser("plot", help="the study's figures")
@@ -329,14 +343,55 @@ def run_reduced_searches(args: argparse.Namespace) -> int:
     objectives = list(dict.fromkeys(args.objective or ("render_time", "total_time")))
     name = load_scene(args.scene, detail=settings.detail).name
     ranking = _read_ranking(args.ranking, name, objectives)
+    if args.rbf_predictions is not None and args.traces is None:
+        raise UserError("--rbf-predictions needs --traces (the RBF model's training samples)")
+    sessions = _OneSession()
     written = run_reduced(args.scene, args.cameras, args.out, ranking, cameras=args.camera,
                           iterations=args.iterations, seed=args.seed, settings=settings,
                           cache_dir=args.cache, writer=args.writer,
                           remeasure_repeats=args.remeasure_repeats,
-                          ks=sorted(set(args.k)))
+                          ks=sorted(set(args.k)), session_factory=sessions)
     for path in written:
         print(path)
+    if args.rbf_predictions is not None:
+        _reduced_rbf(args, name, ranking, settings, sessions)
     return 0
+
+
+class _OneSession:
+    """A session factory that makes one render session (its JIT warm-up once) and hands
+    it to the reduced searches and to the RBF predictions alike."""
+
+    def __init__(self):
+        self.session = None
+
+    def __call__(self, scene, settings):
+        from bvhtune.tune.baseline import _make_session
+
+        if self.session is None:
+            self.session = _make_session(None, scene, settings)
+        return self.session
+
+
+def _reduced_rbf(args, name, ranking, settings, sessions) -> None:
+    from bvhtune.bvh.config import PARAMETER_NAMES
+    from bvhtune.contracts import read_table, write_table
+    from bvhtune.evaluate.sensitivity import reduced_rbf_predictions
+    from bvhtune.tune.reduced import CameraMeasure
+
+    traces = read_table(args.traces, "traces")
+    traces = traces[traces["scene"] == name]
+    if traces.empty:
+        raise UserError(f"{args.traces}: no trace rows of scene {name!r}")
+    ks = sorted({*args.k, len(PARAMETER_NAMES)})  # 11: the unmasked model beside them
+    with CameraMeasure(args.scene, args.cameras, settings=settings, cache_dir=args.cache,
+                       writer=f"{args.writer}-rbf", session_factory=sessions) as measure:
+        table = reduced_rbf_predictions(traces, ranking, ks, args.camera, measure,
+                                        rbf_params=arguments.rbf_params(args),
+                                        seed=args.rbf_seed)
+    write_table(table, args.rbf_predictions, "reduced_rbf")
+    print(f"RBF on the reduced action spaces: {len(table)} predictions -> "
+          f"{args.rbf_predictions}")
 
 
 def run_reduced_metrics(args: argparse.Namespace) -> int:
@@ -366,6 +421,15 @@ def run_reduced_metrics(args: argparse.Namespace) -> int:
     write_table(reduced_rec, args.reduced_recommended, "reduced_recommended")
     write_table(metrics, args.metrics, "reduced_metrics")
     write_table(summarise_reduced(metrics), args.summary, "reduced_summary")
+    if bool(args.rbf_predictions) != (args.rbf_summary is not None):
+        raise UserError("--rbf-predictions and --rbf-summary go together")
+    if args.rbf_predictions:
+        from bvhtune.tune.reduced import summarise_reduced_rbf
+
+        predictions = pd.concat([read_table(p, "reduced_rbf") for p in args.rbf_predictions],
+                                ignore_index=True)
+        write_table(summarise_reduced_rbf(predictions, full, full_rec), args.rbf_summary,
+                    "reduced_rbf_summary")
     print(f"reduced searches: {len(metrics)} compared with the full searches")
     return 0
 

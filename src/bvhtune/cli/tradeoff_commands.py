@@ -101,6 +101,10 @@ def register(subparsers) -> None:
                         "searches' N are dropped, N is always included)")
     f.add_argument("--epsilons", nargs="+", type=arguments.probability, default=list(DEFAULT_EPSILONS),
                    help="ε values of the extrapolated hybrid tuner")
+    f.add_argument("--reduced", nargs="+", type=Path, default=None, metavar="TABLE",
+                   help="the sensitivity study's reduced_traces.csv and reduced_recommended.csv "
+                        "and its scenes' rbf_predictions.csv (issue 18): reduced searches and "
+                        "the RBF on the reduced action spaces as points of the frontier")
     f.add_argument("--out", required=True, type=Path, help="output directory")
     f.set_defaults(func=run_frontier)
 
@@ -232,11 +236,37 @@ def run_frontier(args) -> int:
                      "--evaluation")
     hybrid = (read_table(args.hybrid_run, "hybrid_run") if args.hybrid_run is not None
               else None)
+    reduced, predictions = _reduced_tables(args.reduced or ())
     frontier = frontier_rows(tables["searches"], tables["evaluation_recommended"],
                              tables["predictions"], hybrid, caps=args.caps,
-                             epsilons=args.epsilons)
+                             epsilons=args.epsilons, reduced=reduced,
+                             reduced_predictions=predictions)
     _write_tables(args.out, FRONTIER_FILES, (frontier, summarise_frontier(frontier)))
     return 0
+
+
+def _reduced_tables(paths):
+    """(reduced traces, reduced recommended) or None, and the RBF predictions or None, of
+    --reduced, told apart by their file names."""
+    import pandas as pd
+
+    from bvhtune.contracts import read_table
+
+    names = {"reduced_traces": "reduced_traces", "reduced_recommended": "reduced_recommended",
+             "rbf_predictions": "reduced_rbf"}
+    found: dict[str, list] = {name: [] for name in names}
+    for path in paths:
+        if path.stem not in names:
+            raise UserError(f"--reduced {path}: expected {', '.join(f'{n}.csv' for n in names)}")
+        found[path.stem].append(read_table(path, names[path.stem]))
+    if bool(found["reduced_traces"]) != bool(found["reduced_recommended"]):
+        raise UserError("--reduced needs both reduced_traces.csv and reduced_recommended.csv")
+    reduced = (None if not found["reduced_traces"] else
+               (pd.concat(found["reduced_traces"], ignore_index=True),
+                pd.concat(found["reduced_recommended"], ignore_index=True)))
+    predictions = (pd.concat(found["rbf_predictions"], ignore_index=True)
+                   if found["rbf_predictions"] else None)
+    return reduced, predictions
 
 
 def run_hybrid(args) -> int:

@@ -486,3 +486,88 @@ def summary_lines(sets: pd.DataFrame) -> list[str]:
                 text += "; the same set at every position along the path"
         lines.append(text)
     return lines
+
+
+# -- the RBF predictor on the reduced action space ---------------------------------------------
+#: columns of :func:`reduced_rbf_predictions` (besides the 11 parameters)
+RBF_PREDICTION_COLUMNS = ("scene", "camera", "objective", "k", "parameters", "predictor",
+                          "config_key", "feasible", "build_s", "render_s", "node_visits",
+                          "triangle_tests", "rays", "value")
+
+
+def reduced_rbf_predictions(traces: pd.DataFrame, ranking: Mapping[str, Sequence[str]],
+                            ks: Sequence[int], cameras: Sequence[int], measure,
+                            rbf_params: Mapping[str, Any] | None = None,
+                            start: BuildConfig = RECOMMENDED, seed: int = 0,
+                            predictor: str = "rbf_reduced") -> pd.DataFrame:
+    """The RBF predictor (§4.2) trained and queried on each reduced action space of one scene.
+
+    For every objective of ``ranking`` (objective -> the parameters in decreasing order of
+    importance) and every k of ``ks``, an :class:`~bvhtune.predict.rbf.RBFGreedyGQ` with
+    ``action_mask`` = the top k and ``fixed_action`` = the encoding of ``start`` learns from
+    the scene's trace rows of every camera but ``cameras`` (the queried ones, left out as
+    the ranking leaves them out), with the best configurations of those searches as its
+    candidates, as the evaluation does (:mod:`bvhtune.evaluate.protocol`); it is queried at
+    each camera of ``cameras`` (its state: the ``norm_`` indicators of the traces) and its
+    configuration measured with ``measure(camera, config)`` (a cached measurement result:
+    ``feasible``, ``measurement``).  k = 11 is the unmasked model.  Returns one row per
+    camera, objective and k (:data:`RBF_PREDICTION_COLUMNS` and the parameters).
+    """
+    from bvhtune.evaluate.protocol import best_configurations, state_columns
+    from bvhtune.predict.rbf import RBFGreedyGQ
+    from bvhtune.tune.objectives import OBJECTIVES
+
+    states = state_columns()
+    held = set(int(c) for c in cameras)
+    fixed = encode(start)
+    rows = []
+    for objective, ranked in ranking.items():
+        t = traces[traces["objective"] == objective]
+        train = t[~t["camera"].isin(held)]
+        values = objective_values(train, objective)
+        ok = np.isfinite(values) & (values > 0)
+        if not ok.any():
+            raise ValueError(f"objective {objective!r}: no feasible trace row outside the "
+                             f"cameras {sorted(held)} to train the RBF model on")
+        actions = np.stack([encode(_config(r)) for r in
+                            train.loc[ok, list(PARAMETER_NAMES)].itertuples(index=False)])
+        X = np.hstack([train.loc[ok, states].to_numpy(np.float64), actions])
+        best = best_configurations(train, objective)
+        candidates = np.stack([encode(_config(r)) for r in
+                               best.loc[:, list(PARAMETER_NAMES)].itertuples(index=False)])
+        for k in ks:
+            free = list(ranked)[:int(k)]
+            mask = np.array([n in free for n in PARAMETER_NAMES])
+            model = RBFGreedyGQ(**dict(rbf_params or {}), random_state=seed,
+                                action_mask=mask, fixed_action=fixed).fit(X, values[ok],
+                                                                          candidates)
+            for camera in sorted(held):
+                state = t.loc[t["camera"] == camera, states]
+                if state.empty:
+                    raise ValueError(f"objective {objective!r}: camera {camera} has no trace "
+                                     f"rows (its state)")
+                config = _decode_canonical(model.predict(state.iloc[:1].to_numpy(np.float64))[0])
+                result = measure(camera, config)
+                m = result.measurement if result.feasible else None
+                value = float(OBJECTIVES[objective](m)) if m is not None else np.nan
+                rows.append({"scene": str(t["scene"].iloc[0]), "camera": int(camera),
+                             "objective": objective, "k": int(k),
+                             "parameters": ",".join(n for n in PARAMETER_NAMES if n in free),
+                             "predictor": predictor, "config_key": config_key(config),
+                             **config.to_dict(), "feasible": bool(result.feasible),
+                             **{c: (m[c] if m is not None else np.nan) for c in
+                                ("build_s", "render_s", "node_visits", "triangle_tests",
+                                 "rays")},
+                             "value": value})
+    columns = [*RBF_PREDICTION_COLUMNS[:7], *PARAMETER_NAMES, *RBF_PREDICTION_COLUMNS[7:]]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def _config(row) -> BuildConfig:
+    return BuildConfig(**{n: _plain(v) for n, v in zip(PARAMETER_NAMES, row)})
+
+
+def _decode_canonical(u: np.ndarray) -> BuildConfig:
+    from bvhtune.tune.space import canonicalise, decode
+
+    return canonicalise(decode(u))

@@ -167,7 +167,8 @@ def draw_interactions(pairs: pd.DataFrame, objective: str, top: int = 5,
 def summary_section(files: Sequence) -> list[str]:
     """The "Which parameters matter" section of ``summary.md`` (markdown lines; none when
     ``files`` is empty), from the study's tables, told apart by their file names:
-    ``top_sets.csv`` and ``surrogates.csv`` of each scene and ``reduced_summary.csv``.
+    ``top_sets.csv`` and ``surrogates.csv`` of each scene, ``reduced_summary.csv`` and
+    ``reduced_rbf_summary.csv``.
 
     Per scene and objective: the parameters carrying 90% of the total-order variance over
     the path, how that set changes from start to end, unreliable surrogates marked
@@ -181,7 +182,7 @@ def summary_section(files: Sequence) -> list[str]:
     from bvhtune.tune.reduced import reduced_summary_lines
 
     tables: dict[str, list[pd.DataFrame]] = {"top_sets": [], "surrogates": [],
-                                             "reduced_summary": []}
+                                             "reduced_summary": [], "reduced_rbf_summary": []}
     for file in files:
         name = Path(file).stem
         if name not in tables:
@@ -223,4 +224,14 @@ def summary_section(files: Sequence) -> list[str]:
                      "it)") + f"; their final fraction of the full roofline is "
                     f"{full.min():.0%} to {full.max():.0%} (geometric means per objective and k).",
                     ""]
+    if tables["reduced_rbf_summary"]:
+        rbf = pd.concat(tables["reduced_rbf_summary"], ignore_index=True)
+        pooled = rbf[rbf["scene"] == "all"].sort_values(["objective", "k"])
+        out += ["The RBF model (§4.2) trained and queried on each reduced action space (the "
+                "other parameters held at the recommended values; k = 11 is the unmasked "
+                "model), on the same cameras, as a fraction of the full search's roofline "
+                "(geometric mean):", ""]
+        out += [f"- {r.objective}, top {r.k}: {r.geomean_roofline_fraction:.1%} "
+                f"({r.cameras} cameras)" for r in pooled.itertuples(index=False)]
+        out.append("")
     return out

@@ -53,6 +53,8 @@ from bvhtune.tune.store import (MeasurementSettings, MeasurementStore, TraceFile
                                 read_trace, write_trace)
 
 __all__ = [
+    "CameraMeasure",
+    "summarise_reduced_rbf",
     "DEFAULT_KS",
     "FRONTIER_ROW_COLUMNS",
     "METRIC_COLUMNS",
@@ -420,3 +422,70 @@ def reduced_summary_lines(summary: pd.DataFrame, target: float = DEFAULT_TARGET)
             f"{r.median_full_iterations_to_target:.0f}); final fraction of the full roofline "
             f"{r.geomean_final_roofline_fraction:.1%} (geometric mean)")
     return lines
+
+
+class CameraMeasure:
+    """``measure(camera, config)`` on a scene's cameras through the measurement cache (the
+    baselines' settings fingerprint), for configurations chosen outside a search (the
+    reduced RBF's predictions).  ``session_factory`` as in :func:`run_reduced` (pass the
+    same memoising factory to share one render session).  Close it (or use ``with``)."""
+
+    def __init__(self, scene_path, cameras_path, *, settings: MeasurementSettings,
+                 cache_dir=None, writer: str = "reduced-rbf", session_factory=None) -> None:
+        from bvhtune.scene import load_scene
+        from bvhtune.scene.cameras import read_cameras
+
+        self.scene = load_scene(scene_path, detail=settings.detail)
+        self.cameras = read_cameras(cameras_path)
+        self.settings = dataclasses.replace(settings,
+                                            inputs=inputs_digest(self.scene, self.cameras))
+        self.store = MeasurementStore(cache_dir, writer=writer)
+        self.factory = session_factory
+        self.session = None
+
+    def __call__(self, camera: int, config: BuildConfig):
+        from bvhtune.tune.baseline import _Evaluator
+
+        if self.session is None:
+            self.session = _make_session(self.factory, self.scene, self.settings)
+        evaluate = _Evaluator(_camera_measure(self.session, self.cameras[int(camera)],
+                                              self.settings),
+                              self.store, self.scene.name, int(camera), self.settings)
+        return evaluate(canonicalise(config))[0]
+
+    def close(self) -> None:
+        self.store.close()
+
+    def __enter__(self) -> "CameraMeasure":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def summarise_reduced_rbf(predictions: pd.DataFrame, full: pd.DataFrame,
+                          recommended: pd.DataFrame) -> pd.DataFrame:
+    """The RBF model on the reduced action spaces against the full search (issue 18): per
+    scene, objective, predictor and k (and the scenes pooled, ``scene = "all"``) the
+    cameras and the geometric mean of ``t_roof / t_p``, the fraction of the full
+    roofline its configuration reaches (an infeasible one renders with the recommended
+    configuration, as in the metrics)."""
+    from bvhtune.evaluate.metrics import geometric_mean
+
+    key = ["scene", "camera", "objective"]
+    f = full[full["feasible"].astype(bool)].groupby(key)["value"].min().rename("roof")
+    rec = recommended.drop_duplicates(key).set_index(key)["value"].rename("rec")
+    p = predictions.join(f, on=key).join(rec, on=key)
+    p = p[np.isfinite(p["roof"])]
+    t_p = np.where(p["feasible"].astype(bool) & np.isfinite(p["value"]), p["value"], p["rec"])
+    p = p.assign(fraction=p["roof"] / t_p)
+    groups = [((s_, o, pr, k), g) for (s_, o, pr, k), g in
+              p.groupby(["scene", "objective", "predictor", "k"])]
+    groups += [(("all", o, pr, k), g) for (o, pr, k), g in
+               p.groupby(["objective", "predictor", "k"])]
+    return pd.DataFrame([{"scene": s_, "objective": o, "predictor": pr, "k": int(k),
+                          "cameras": len(g),
+                          "geomean_roofline_fraction": geometric_mean(g["fraction"])}
+                         for (s_, o, pr, k), g in groups],
+                        columns=["scene", "objective", "predictor", "k", "cameras",
+                                 "geomean_roofline_fraction"])

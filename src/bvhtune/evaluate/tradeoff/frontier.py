@@ -14,7 +14,14 @@ strategy                      cumulative time C over the N frames              c
 ``search`` (k iterations)     ``Σ_{i<k} t_i + (N - k) b_k``                    ``b_k``
 ``hybrid_extrapolated`` (ε)   ``ε T + (1 - ε) N t_p``                          ``ε t_roof + (1 - ε) t_p``
 ``hybrid_run`` (ε, start)     the real ε-greedy run's N frames on the camera   what it kept
+``reduced_search`` (k, its)   as ``search``, over the top-k parameters         ``b_k`` of the reduced search
+``reduced_prediction`` (k)    ``N t_p``, the RBF on the top-k action space     ``t_p``
 ============================  ===============================================  ============================
+
+The last two come from the sensitivity study (issue 18, docs/sensitivity.md): they run on
+the cameras the study's ranking left out, not on the evaluation's splits, so their rows
+have ``split = -1``, and they are measured against the **full** search's roofline of the
+same camera (``roofline_fraction`` is the final fraction of the full roofline).
 
 ``hybrid_extrapolated`` is the paper's "the tuner behavior in a production environment can
 be extrapolated from the per-mode results probabilistically" (§5): with probability ε the
@@ -67,16 +74,17 @@ DEFAULT_CAPS = (10, 20, 40, 80)
 #: ε of the hybrid tuner (§4): 0 is pure prediction, 1 pure search
 DEFAULT_EPSILONS = (0.0, 0.1, 0.25, 0.5, 1.0)
 
-STRATEGIES = ("recommended", "prediction", "search", "hybrid_extrapolated", "hybrid_run")
+STRATEGIES = ("recommended", "prediction", "search", "hybrid_extrapolated", "hybrid_run",
+              "reduced_search", "reduced_prediction")
 
 #: columns of the frontier table, in order
-FRONTIER_COLUMNS = ("strategy", "predictor", "start", "epsilon", "iterations", "run",
+FRONTIER_COLUMNS = ("strategy", "predictor", "start", "epsilon", "iterations", "k", "run",
                     "objective", "scene", "split", "camera", "n_frames", "cumulative_time",
                     "reached_value", "roofline_value", "recommended_value",
                     "roofline_fraction", "overhead", "overhead_s")
 
 #: what identifies one point of the frontier (besides objective and scene)
-SUMMARY_KEYS = ["strategy", "predictor", "start", "epsilon", "iterations"]
+SUMMARY_KEYS = ["strategy", "predictor", "start", "epsilon", "iterations", "k"]
 
 #: columns the real-run table of study 2 must have
 HYBRID_RUN_COLUMNS = ("objective", "scene", "camera", "start", "predictor", "epsilon", "run",
@@ -86,7 +94,9 @@ HYBRID_RUN_COLUMNS = ("objective", "scene", "camera", "start", "predictor", "eps
 def frontier_rows(searches: pd.DataFrame, recommended: pd.DataFrame,
                   predictions: pd.DataFrame, hybrid_run: pd.DataFrame | None = None,
                   caps: Sequence[int] = DEFAULT_CAPS,
-                  epsilons: Sequence[float] = DEFAULT_EPSILONS) -> pd.DataFrame:
+                  epsilons: Sequence[float] = DEFAULT_EPSILONS,
+                  reduced: tuple[pd.DataFrame, pd.DataFrame] | None = None,
+                  reduced_predictions: pd.DataFrame | None = None) -> pd.DataFrame:
     """The frontier table: one row per strategy and (split, scene, validation camera, objective).
 
     ``searches``, ``recommended``, ``predictions`` are the tables of ``bvhtune evaluate``
@@ -94,6 +104,9 @@ def frontier_rows(searches: pd.DataFrame, recommended: pd.DataFrame,
     per-camera table of study 2 (``hybrid_run.csv``), or None to leave the real run out.
     ``caps`` are the search's stopping points (those above a search's N are dropped, N is
     always included: :func:`~bvhtune.evaluate.tradeoff.common.iteration_caps`).
+    ``reduced`` is the sensitivity study's (reduced traces, reduced recommended) tables and
+    ``reduced_predictions`` its RBF predictions on the reduced action spaces (module
+    docstring); both may be None.
     """
     epsilons = check_probabilities(epsilons, "epsilon values")
     frames = search_frames(searches, recommended)
@@ -172,6 +185,8 @@ def frontier_rows(searches: pd.DataFrame, recommended: pd.DataFrame,
         run["strategy"] = "hybrid_run"
         per_camera(run.to_dict("records"))
 
+    parts += _reduced_parts(frames, searches, recommended, reduced, reduced_predictions, caps)
+
     table = pd.concat(parts, ignore_index=True, sort=False)
     table = table.drop(columns=["roofline_value", "recommended_value"], errors="ignore")
     table = table.merge(base.loc[:, [*KEY, "roofline_value", "recommended_value"]], on=KEY,
@@ -189,13 +204,51 @@ def frontier_rows(searches: pd.DataFrame, recommended: pd.DataFrame,
     table["camera"] = table["camera"].astype(int)
     table["n_frames"] = table["n_frames"].astype(int)
     table["iterations"] = table["iterations"].astype("Int64")
+    table["k"] = table["k"].astype("Int64")
     table["run"] = table["run"].astype("Int64")
     order = {s: i for i, s in enumerate(STRATEGIES)}
     table["_order"] = table["strategy"].map(order)
     table = table.sort_values(["objective", "_order", "predictor", "start", "epsilon",
-                               "iterations", "run", "scene", "split", "camera"],
+                               "iterations", "k", "run", "scene", "split", "camera"],
                               na_position="first", kind="mergesort")
     return table.loc[:, list(FRONTIER_COLUMNS)].reset_index(drop=True)
+
+
+def _reduced_parts(frames: pd.DataFrame, searches: pd.DataFrame, recommended: pd.DataFrame,
+                   reduced, predictions, caps) -> list[pd.DataFrame]:
+    """The sensitivity study's points (split -1): reduced searches stopped after each cap
+    (k < 11; k = 11 is the ``search`` strategy itself) and the reduced RBF's predictions."""
+    from bvhtune.tune.reduced import reduced_frontier_rows
+
+    parts = []
+    base = frames.set_index(KEY)
+    if reduced is not None:
+        traces, reduced_recommended = reduced
+        full = frames.loc[:, KEY]
+        rows = reduced_frontier_rows(traces[traces["k"] < 11], reduced_recommended, searches,
+                                     recommended, caps)
+        if len(rows):
+            parts.append(rows.drop(columns=["parameters"]).merge(full, on=KEY)
+                         .assign(split=-1))
+    if predictions is not None and len(predictions):
+        require(predictions, ["scene", "camera", "objective", "k", "predictor", "feasible",
+                              "value"], "reduced RBF prediction")
+        rows = []
+        for r in predictions.itertuples(index=False):
+            key = (str(r.scene), int(r.camera), r.objective)
+            if key not in base.index:
+                continue
+            f = base.loc[key]
+            n = int(f["n_iterations"])
+            t_p = float(r.value) if bool(r.feasible) and np.isfinite(r.value) else \
+                float(f["recommended_value"])
+            rows.append({"strategy": "reduced_prediction", "predictor": r.predictor,
+                         "k": int(r.k), "scene": key[0], "camera": key[1],
+                         "objective": key[2], "split": -1, "n_frames": n,
+                         "cumulative_time": n * t_p, "reached_value": t_p})
+        if rows:
+            parts.append(pd.DataFrame(rows))
+    return parts
 
 
 def summarise_frontier(frontier: pd.DataFrame) -> pd.DataFrame:
