@@ -142,8 +142,10 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
     jobs = dry_run(tmp_path, cores=2)
     seen = set()
     for rule, block in _job_blocks(jobs["_text"]):
-        timing = rule in ("probe", "evaluate", "tradeoff_hybrid_run", "tradeoff_model_size",
-                          "tradeoff_repeats") or rule.startswith(("tune_", "evaluate_"))
+        timing = (rule in ("probe", "evaluate", "tradeoff_hybrid_run", "tradeoff_model_size",
+                          "tradeoff_repeats", "confirm", "confirm_trade",
+                          "confirm_frame_size", "sensitivity_morris", "reduced")
+                 or rule.startswith(("tune_", "evaluate_")))
         if timing:
             assert "threads: 2" in block, block
             assert re.search(r"resources:.*timing=1", block), block
@@ -152,7 +154,8 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
             assert "timing=" not in block, block
         if rule == "preview":
             assert "threads: 2" in block, block
-    assert {"evaluate", "probe", "tradeoff_hybrid_run", "tradeoff_repeats"} <= seen
+    assert {"evaluate", "probe", "tradeoff_hybrid_run", "tradeoff_repeats", "confirm",
+            "confirm_trade", "confirm_frame_size"} <= seen
     assert any(r.startswith("tune_") for r in seen)
     # the evaluation under the other camera normalisations renders too
     assert "evaluate_normalisation" in seen

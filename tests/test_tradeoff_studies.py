@@ -307,8 +307,18 @@ def test_stability_metrics_by_hand():
     assert pooled.loc[1, "relative_cost"] == 1.0
     with pytest.raises(ValueError, match="5 repeats asked for"):
         repeat_stability(raw, candidates, [5])
-    with pytest.raises(ValueError, match="not a timing objective"):
+    # render_cost (the deterministic twin) is the counters: without them in the raw table
+    # it cannot be valued; with them every repeat gives the count, so R changes nothing
+    with pytest.raises(ValueError, match="needs the counters"):
         repeat_stability(raw, candidates.assign(objective="render_cost"), [1])
+    keys = sorted(raw["config_key"].unique())
+    counted = raw.assign(node_visits=raw["config_key"].map({k: 10 * i for i, k in enumerate(keys)}),
+                         triangle_tests=1)
+    cost, _ = repeat_stability(counted, candidates.assign(objective="render_cost"), [1, 3])
+    first = candidates.sort_values("rank")["config_key"].iloc[0]
+    stays = keys.index(first) == 0  # the lowest count is the first key's
+    assert (cost["best_stays_best"] == stays).all()
+    assert cost.groupby("trial")["kendall_tau_vs_search"].nunique().eq(1).all()
 
 
 # -- the command line: every study and figure from real files ---------------------------------
