@@ -100,7 +100,8 @@ rule fig6:
     below) is the same for total time (§5.2.3)."""
     input:
         metrics=artifact_path("predictor_metrics"),
-        code=stage_code("figures", "speedup", "converged"),
+        intervals=artifact_path("intervals"),
+        code=stage_code("figures", "speedup", "converged", "intervals"),
     output:
         png=report(
             figure("fig6")[0],
@@ -118,7 +119,8 @@ rule fig6:
         scenes=" ".join(SCENES),
         objective=figure_objective("render_time"),
     shell:
-        "bvhtune plot speedup --metrics {input.metrics} --objective {params.objective}"
+        "bvhtune plot speedup --metrics {input.metrics} --intervals {input.intervals}"
+        " --objective {params.objective}"
         " --scenes {params.scenes} --out {output} > {log} 2>&1"
 
 
@@ -127,7 +129,8 @@ rule fig7:
     Fig. 10 (fig10, below) is the same for total time (§5.2.3)."""
     input:
         metrics=artifact_path("predictor_metrics"),
-        code=stage_code("figures", "roofline", "speedup", "converged"),
+        intervals=artifact_path("intervals"),
+        code=stage_code("figures", "roofline", "speedup", "converged", "intervals"),
     output:
         png=report(
             figure("fig7")[0],
@@ -145,7 +148,8 @@ rule fig7:
         scenes=" ".join(SCENES),
         objective=figure_objective("render_time"),
     shell:
-        "bvhtune plot roofline --metrics {input.metrics} --objective {params.objective}"
+        "bvhtune plot roofline --metrics {input.metrics} --intervals {input.intervals}"
+        " --objective {params.objective}"
         " --scenes {params.scenes} --out {output} > {log} 2>&1"
 
 
@@ -153,7 +157,8 @@ rule fig8:
     """Fig. 8: break-even iterations of the search against the predictors (§5.2.2)."""
     input:
         metrics=artifact_path("predictor_metrics"),
-        code=stage_code("figures", "break_even"),
+        intervals=artifact_path("intervals"),
+        code=stage_code("figures", "break_even", "intervals"),
     output:
         png=report(
             figure("fig8")[0],
@@ -170,7 +175,8 @@ rule fig8:
     params:
         objective=FIGURES["fig8"]["objective"],
     shell:
-        "bvhtune plot break-even --metrics {input.metrics} --objective {params.objective}"
+        "bvhtune plot break-even --metrics {input.metrics} --intervals {input.intervals}"
+        " --objective {params.objective}"
         " --out {output} > {log} 2>&1"
 
 

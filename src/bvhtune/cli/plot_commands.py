@@ -103,7 +103,8 @@ def plot_speedup(args) -> int:
     from bvhtune.contracts import read_table
 
     metrics = read_table(args.metrics, "predictor_metrics")
-    return _save(draw_speedup_over_search(metrics, args.objective, args.scenes), args)
+    return _save(draw_speedup_over_search(metrics, args.objective, args.scenes,
+                                          _intervals(args)), args)
 
 
 def plot_roofline(args) -> int:
@@ -111,7 +112,8 @@ def plot_roofline(args) -> int:
     from bvhtune.contracts import read_table
 
     metrics = read_table(args.metrics, "predictor_metrics")
-    return _save(draw_roofline_fraction(metrics, args.objective, args.scenes), args)
+    return _save(draw_roofline_fraction(metrics, args.objective, args.scenes,
+                                        _intervals(args)), args)
 
 
 def plot_break_even(args) -> int:
@@ -119,7 +121,20 @@ def plot_break_even(args) -> int:
     from bvhtune.contracts import read_table
 
     metrics = read_table(args.metrics, "predictor_metrics")
-    return _save(draw_break_even(metrics, args.objective, bins=args.bins), args)
+    return _save(draw_break_even(metrics, args.objective, bins=args.bins,
+                                 intervals=_intervals(args)), args)
+
+
+def _intervals(args):
+    """--intervals (metrics/intervals.csv), or None."""
+    from bvhtune.contracts import read_table
+
+    return None if args.intervals is None else read_table(args.intervals, "intervals")
+
+
+def _add_intervals(p) -> None:
+    p.add_argument("--intervals", type=Path, default=None,
+                   help="metrics/intervals.csv: the legend's summaries with their 95%% intervals")
 
 
 def plot_previews(args) -> int:
@@ -201,6 +216,7 @@ def register(subparsers) -> None:
     ):
         p = figures.add_parser(name, help=helptext)
         _add_table(p, "--metrics", "predictor_metrics")
+        _add_intervals(p)
         _objective(p, None)
         _add_scenes(p)
         _add_out(p)
@@ -209,6 +225,7 @@ def register(subparsers) -> None:
     p = figures.add_parser("break-even", help="Fig. 8: histogram of break-even iterations "
                                               "with the excluded counts (§5.2.2)")
     _add_table(p, "--metrics", "predictor_metrics")
+    _add_intervals(p)
     _objective(p, "render_time")
     p.add_argument("--bins", type=arguments.positive_int, default=20)
     _add_out(p)

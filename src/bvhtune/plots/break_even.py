@@ -52,8 +52,12 @@ def break_even_counts(metrics: pd.DataFrame, objective: str) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def draw_break_even(metrics: pd.DataFrame, objective: str = "render_time", bins: int = 20):
-    """Histograms of the break-even iterations of both predictors, excluded counts stated."""
+def draw_break_even(metrics: pd.DataFrame, objective: str = "render_time", bins: int = 20,
+                    intervals: pd.DataFrame | None = None):
+    """Histograms of the break-even iterations of both predictors, excluded counts stated;
+    each mean with its 95% interval (``intervals``: metrics/intervals.csv)."""
+    from bvhtune.plots.intervals import legend_interval
+
     counts = break_even_counts(metrics, objective).set_index("predictor")
     rows = metrics[(metrics["objective"] == objective)
                    & (metrics["break_even_class"].astype(str) == "break_even")]
@@ -80,7 +84,9 @@ def draw_break_even(metrics: pd.DataFrame, objective: str = "render_time", bins:
         c = counts.loc[p]
         plotted, better = int(c["plotted"]), int(c["predictor_better"])
         parallel, undefined = int(c["parallel"]), int(c["undefined"])
-        mean = f"mean {c['mean']:.0f}" if plotted else "no points"
+        mean = (f"mean {c['mean']:.0f}"
+                f"{legend_interval(intervals, objective, p, 'break_even_mean')}"
+                if plotted else "no points")
         excluded = (f"excluded: {better} negative (predictor better), "
                     f"{parallel} beyond {BREAK_EVEN_LIMIT:.0f} (parallel)")
         if undefined:

@@ -270,3 +270,18 @@ def confirmation_section(meta: Sequence[dict], trade: pd.DataFrame | None = None
                        f"{int(h['same_best'].sum())} of {len(h)} |")
         out.append("")
     return out
+
+
+def legend_interval(intervals: pd.DataFrame | None, objective: str, predictor: str,
+                    statistic: str) -> str:
+    """" [low–high]": the pooled 95% interval of a figure's summary for its legend (the
+    confirmed values where ``metrics/intervals.csv`` has them, as the figure draws); "" when
+    there is none."""
+    if intervals is None or intervals.empty:
+        return ""
+    values = "confirmed" if (intervals["values"] == "confirmed").any() else "single"
+    row = _pick(intervals, objective=objective, predictor=predictor, statistic=statistic,
+                scene="all", values=values)
+    if row is None or not (math.isfinite(row["low"]) and math.isfinite(row["high"])):
+        return ""
+    return f" [{row['low']:.3g}–{row['high']:.3g}]"

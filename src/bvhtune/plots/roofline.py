@@ -30,13 +30,19 @@ FIGURE_NUMBERS = {"render_time": "Fig. 7 (§5.2.2)", "total_time": "Fig. 10 (§5
 
 
 def draw_roofline_fraction(metrics: pd.DataFrame, objective: str,
-                           scenes: Sequence[str] | None = None):
-    """Points per scene and camera (and boxes per scene) of the fraction of the roofline."""
+                           scenes: Sequence[str] | None = None,
+                           intervals: pd.DataFrame | None = None):
+    """Points per scene and camera (and boxes per scene) of the fraction of the roofline;
+    the legend's geo-means with their 95% intervals (``intervals``: metrics/intervals.csv)."""
+    from bvhtune.plots.intervals import legend_interval
+
     order, series, means = predictor_series(metrics, objective, "roofline_fraction", scenes)
     rows = metrics[metrics["objective"] == objective]
     fig, (ax,) = new_figure(height=3.8)
     grouped_boxes(ax, order, series, PREDICTOR_COLOURS,
-                  {p: f"{PREDICTOR_LABELS.get(p, p)}, geo-mean {means[p]:.3f}" for p in series})
+                  {p: f"{PREDICTOR_LABELS.get(p, p)}, geo-mean {means[p]:.3f}"
+                      f"{legend_interval(intervals, objective, p, 'geomean_roofline_fraction')}"
+                   for p in series})
     width = 0.8 / len(series)
     for j, predictor in enumerate(series):
         for i, scene in enumerate(order):

@@ -49,12 +49,18 @@ def predictor_series(metrics: pd.DataFrame, objective: str, column: str,
 
 
 def draw_speedup_over_search(metrics: pd.DataFrame, objective: str,
-                             scenes: Sequence[str] | None = None):
-    """Box plots of the speedup over the search per scene, both predictors side by side."""
+                             scenes: Sequence[str] | None = None,
+                             intervals: pd.DataFrame | None = None):
+    """Box plots of the speedup over the search per scene, both predictors side by side;
+    the legend's geo-means with their 95% intervals (``intervals``: metrics/intervals.csv)."""
+    from bvhtune.plots.intervals import legend_interval
+
     order, series, means = predictor_series(metrics, objective, "speedup_over_search", scenes)
     fig, (ax,) = new_figure(height=3.8)
     grouped_boxes(ax, order, series, PREDICTOR_COLOURS,
-                  {p: f"{PREDICTOR_LABELS.get(p, p)}, geo-mean {means[p]:.3f}" for p in series})
+                  {p: f"{PREDICTOR_LABELS.get(p, p)}, geo-mean {means[p]:.3f}"
+                      f"{legend_interval(intervals, objective, p, 'geomean_speedup_over_search')}"
+                   for p in series})
     ax.axhline(1.0, color="grey", lw=0.8, ls="--")
     ax.set_ylabel("Speedup over the search")
     ax.grid(axis="y", alpha=0.3)
