@@ -143,3 +143,19 @@ def test_trade_reads_rounds_back(run, mesh_dir):
     assert list(trade["repeats"]) == [1, 3]
     assert (trade["median_relative_width"] == 0).all()  # render_cost: every repeat equal
     assert trade["measurements"].iloc[1] == 3 * trade["measurements"].iloc[0]
+
+
+def test_overlap_of_two_runs(run, tmp_path, capsys):
+    first = run / "confirmed" / "intervals.csv"
+    assert main(["confirm", "overlap", str(first), str(first)]) == 0
+    assert "pooled headline intervals overlap" in capsys.readouterr().out
+    shifted = pd.read_csv(first)
+    finite = shifted["high"].notna() & shifted["low"].notna() & (shifted["scene"] == "all")
+    width = (shifted["high"] - shifted["low"]).abs() + 1.0
+    shifted.loc[finite, ["estimate", "low", "high"]] = \
+        shifted.loc[finite, ["estimate", "low", "high"]].add(2 * width[finite], axis=0)
+    shifted.to_csv(tmp_path / "shifted.csv", index=False)
+    assert main(["confirm", "overlap", str(first), str(tmp_path / "shifted.csv"),
+                 "--values", "confirmed", "--out", str(tmp_path / "overlap.csv")]) == 1
+    table = pd.read_csv(tmp_path / "overlap.csv")
+    assert (~table["overlap"]).sum() == finite[shifted["values"] == "confirmed"].sum()

@@ -95,6 +95,15 @@ def register(subparsers) -> None:
     fs.add_argument("--raw", required=True, type=Path, help="the medians at both sizes (CSV)")
     fs.set_defaults(func=run_frame_size)
 
+    o = sub.add_parser("overlap", help="do two runs' headline intervals overlap? (issue 15's "
+                                       "target for two runs of one profile)")
+    o.add_argument("first", type=Path, help="metrics/intervals.csv of the first run")
+    o.add_argument("second", type=Path, help="metrics/intervals.csv of the second run")
+    o.add_argument("--values", choices=("confirmed", "single"), default=None,
+                   help="compare only these values (default: both where present)")
+    o.add_argument("--out", type=Path, default=None, help="write the comparison (CSV)")
+    o.set_defaults(func=run_overlap)
+
     g = sub.add_parser("gather", help="join the scenes' confirmations and flag the drift")
     g.add_argument("--medians", required=True, nargs="+", type=Path, help="per-scene medians.csv")
     g.add_argument("--raw", required=True, nargs="+", type=Path, help="per-scene raw.csv")
@@ -305,3 +314,34 @@ def run_frame_size(args) -> int:
     write_table(medians, args.raw, "frame_size_medians")
     write_table(agreement, args.out, "frame_size_agreement")
     return 0
+
+
+def run_overlap(args) -> int:
+    """Exit 0 when every pooled headline interval of the two runs overlaps, else 1."""
+    import pandas as pd
+
+    from bvhtune.atomic import write_csv_atomic
+    from bvhtune.contracts import read_table
+    from bvhtune.evaluate.intervals import interval_overlap
+
+    parts = []
+    tables = [read_table(path, "intervals") for path in (args.first, args.second)]
+    kinds = [args.values] if args.values else sorted(set(tables[0]["values"]))
+    for kind in kinds:
+        a, b = (t[(t["values"] == kind) & (t["scene"] == "all")] for t in tables)
+        parts.append(interval_overlap(a, b).assign(values=kind))
+    table = pd.concat(parts, ignore_index=True)
+    # a statistic without an interval (e.g. no break-even point) is not a disagreement
+    defined = table[["low_a", "high_a", "low_b", "high_b"]].notna().all(axis=1)
+    undefined = int((~defined).sum())
+    table = table[defined].reset_index(drop=True)
+    if args.out is not None:
+        write_csv_atomic(table, args.out)
+    apart = table[~table["overlap"]]
+    for r in apart.to_dict("records"):
+        print(f"{r['values']}: {r['objective']} {r['predictor']} {r['statistic']}: "
+              f"[{r['low_a']:.4g}, {r['high_a']:.4g}] and [{r['low_b']:.4g}, {r['high_b']:.4g}] "
+              f"do not overlap")
+    print(f"{len(table) - len(apart)} of {len(table)} pooled headline intervals overlap"
+          + (f" ({undefined} without an interval in a run left out)" if undefined else ""))
+    return 0 if apart.empty else 1

@@ -444,6 +444,10 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
     out.append(_markdown_table(comparison_rows(summary, converged, run),
                                [("result", "Result"), ("section", "Paper §"),
                                 ("paper", "Paper"), ("ours", "Ours")]))
+    out += ["", "Ours: from the confirmation's medians (docs/confirmation.md; the single "
+            "measurements, the paper's method, and both intervals under \"Intervals and the "
+            "paper\")." if "geomean_roofline_fraction_single" in summary.columns else
+            "Ours: single measurements, the paper's method (the confirmation is off)."]
     if run["iterations"] != PAPER_RUN["iterations"]:
         out += ["", f"This run's searches have N = {run['iterations']} iterations, the paper's "
                 f"{PAPER_RUN['iterations']}: values marked † depend on N directly (the search's "
