@@ -120,6 +120,10 @@ def test_summary_sections(run):
     flagged = drift.assign(ratio=1.5, exceeds_spread=True)
     assert "**yes**" in "\n".join(drift_section(flagged))
     assert "No timing job" in drift_section(None)[2]
+    # without the confirmation: the tune jobs' own tables, with nothing to flag against
+    own = pd.read_csv(run / "drift" / f"tune_{SCENES[0]}.csv")
+    text = "\n".join(drift_section(own))
+    assert "no spread to compare with" in text and "| - |" in text
     import json
 
     meta = [json.loads((run / "confirm" / n / "confirm.json").read_text()) for n in SCENES]
