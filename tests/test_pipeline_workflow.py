@@ -51,7 +51,7 @@ def test_workflow_is_snakefmt_formatted():
     rules = REPO / "workflow" / "rules"
     files = [REPO / "Snakefile", *(rules / f"{name}.smk" for name in
                                    ("common", "scenes", "baselines", "evaluate", "plots", "report",
-                                    "tradeoffs"))]
+                                    "tradeoffs", "sensitivity"))]
     result = subprocess.run([str(SNAKEFMT), "--check", *map(str, files)], capture_output=True,
                             text=True, timeout=60)
     assert result.returncode == 0, result.stdout + result.stderr

@@ -216,13 +216,20 @@ def summary_section(files: Sequence) -> list[str]:
                                < pooled["median_full_iterations_to_target"])]
             full = pooled["geomean_final_roofline_fraction"]
             out += [("Reduced searches reach 95% of the full search's best in fewer "
-                     "iterations for " + ", ".join(f"{r.objective} top {r.k}"
-                                                    for r in faster.itertuples())
+                     "iterations (medians over the searches that reach it) for "
+                     + ", ".join(f"{r.objective} top {r.k} ({r.reached_share:.0%} of "
+                                 f"{r.cameras} reach it, median "
+                                 f"{r.median_iterations_to_target:.0f} against "
+                                 f"{r.median_full_iterations_to_target:.0f})"
+                                 for r in faster.itertuples())
                      if len(faster) else
                      "No reduced search reaches 95% of the full search's best in fewer "
                      "iterations than the full search (median over the searches that reach "
                      "it)") + f"; their final fraction of the full roofline is "
-                    f"{full.min():.0%} to {full.max():.0%} (geometric means per objective and k).",
+                    f"{full.min():.0%} to {full.max():.0%} (geometric means per objective and k"
+                    + ("; above 100% the reduced searches kept faster frames than the full "
+                       "one, and frames of one sample per pixel are noisy timings)."
+                       if full.max() > 1 else ")."),
                     ""]
     if tables["reduced_rbf_summary"]:
         rbf = pd.concat(tables["reduced_rbf_summary"], ignore_index=True)
