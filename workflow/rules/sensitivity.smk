@@ -258,3 +258,18 @@ if REDUCING:
             " --metrics {output.reduced_metrics} --summary {output.reduced_summary}"
             " --rbf-predictions {input.rbf} --rbf-summary {output.reduced_rbf_summary}"
             " > {log} 2>&1"
+
+
+if SENSITIVE:
+
+    rule sensitivity:
+        """Every table and figure of the sensitivity study (and the reduced searches)."""
+        input:
+            [
+                path
+                for p in SENS_PLOTS
+                for o in SENS_OBJECTIVES
+                for path in figure(f"sensitivity_{p}_{o}")
+            ],
+            sensitivity_summary_input(),
+        localrule: True
