@@ -170,3 +170,19 @@ def test_bad_input_is_named(tables):
         frontier_rows(searches, recommended, predictions.drop(columns="value"))
     with pytest.raises(ValueError, match="search table lacks"):
         frontier_rows(searches.drop(columns="iteration"), recommended, predictions)
+
+
+def test_the_figure_places_the_reduced_searches_and_predictions(tables):
+    searches, recommended, predictions = tables
+    s = summarise_frontier(frontier_rows(searches, recommended, predictions, caps=(2,),
+                                         epsilons=(0.5,)))
+    search = s[s["strategy"] == "search"].iloc[[0]]
+    extra = [search.assign(strategy="reduced_search", k=k, geomean_roofline_fraction=0.5 + k / 100)
+             for k in (2, 4)]
+    extra.append(search.assign(strategy="reduced_prediction", predictor="rbf_reduced", k=4,
+                               iterations=1, geomean_roofline_fraction=0.7))
+    fig = draw_frontier(pd.concat([s, *extra], ignore_index=True))
+    labels = {line.get_label() for ax in fig.axes for line in ax.get_lines()}
+    assert {"Nelder–Mead over the top 2", "Nelder–Mead over the top 4",
+            "RBF over the top 4"} <= labels
+    assert "RBF over the top 2" not in labels

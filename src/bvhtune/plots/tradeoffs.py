@@ -194,8 +194,34 @@ def _frontier_panel(ax, rows: pd.DataFrame) -> None:
                 ax.plot(_pct(run[x]), run[y], "-", marker=style["marker"], color=colour,
                         alpha=style["alpha"], ms=3.5, lw=1.2,
                         label=f"hybrid run (ε), {predictor}, {start} start")
+    _reduced_points(ax, rows, x, y)
     ax.axhline(1.0, color="grey", lw=0.6, ls=":")
     ax.axvline(0.0, color="grey", lw=0.6, ls=":")
+
+
+#: shades of the sensitivity study's reduced searches, by the number k of searched parameters
+_REDUCED_MARKERS = ("<", ">", "P", "X", "*")
+
+
+def _reduced_points(ax, rows: pd.DataFrame, x: str, y: str) -> None:
+    """The sensitivity study's points (issue 18): Nelder–Mead over a scene's top-k
+    parameters stopped after each cap (one dotted line per k), and the RBF trained and
+    queried on that reduced action space (one marker per k).  The frontier table holds
+    them with ``split = -1``: measured on the study's own cameras, not a validation split."""
+    if "k" not in rows.columns:
+        return
+    reduced = rows[rows["strategy"].isin(["reduced_search", "reduced_prediction"])]
+    for i, k in enumerate(sorted(reduced["k"].dropna().unique())):
+        marker = _REDUCED_MARKERS[i % len(_REDUCED_MARKERS)]
+        search = reduced[(reduced["strategy"] == "reduced_search")
+                         & (reduced["k"] == k)].sort_values("iterations")
+        if len(search):
+            ax.plot(_pct(search[x]), search[y], ":", marker=marker, color=SEARCH_COLOUR,
+                    ms=3.5, lw=0.9, alpha=0.8, label=f"Nelder–Mead over the top {int(k)}")
+        pred = reduced[(reduced["strategy"] == "reduced_prediction") & (reduced["k"] == k)]
+        if len(pred):
+            ax.plot(_pct(pred[x]), pred[y], marker, color=PREDICTOR_COLOURS.get("rbf", "C1"),
+                    ms=6, mec="black", mew=0.5, label=f"RBF over the top {int(k)}")
 
 
 # -- study 2 -------------------------------------------------------------------------------
