@@ -169,21 +169,28 @@ def test_every_number_is_finite(workflow):
         assert _finite(numeric), name
     converged = pd.read_csv(r / "metrics" / "converged_speedups.csv")
     assert _finite(converged.select_dtypes("number"))
-    assert (converged["speedup"] >= 1.0).all()  # §5.1: never below the recommended one
+    # §5.1: the search's best never falls below the recommended one as it measured them
+    # (the single frames); confirmed, both are measured again, and either may win
+    assert (converged["speedup_single"] >= 1.0).all()
+    assert (converged["speedup"] > 0).all() and "converged_iqr" in converged.columns
     metrics = pd.read_csv(r / "metrics" / "predictor_metrics.csv")
-    exempt = {"break_even", "overhead_reduction"}
+    # (and their single-measurement twins beside the confirmed values)
+    exempt = {"break_even", "overhead_reduction", "break_even_single",
+              "overhead_reduction_single"}
     assert _finite(metrics.select_dtypes("number").drop(columns=list(exempt)))
     be = metrics["break_even"].to_numpy(float)
     assert (np.isfinite(be) | (metrics["break_even_class"] == "parallel")).all()
     reduction = metrics["overhead_reduction"].to_numpy(float)
     assert (np.isfinite(reduction) | (metrics["search_overhead"] == 0)).all()
     summary = pd.read_csv(r / "metrics" / "summary.csv")
-    undefined_mean = summary["n_break_even"] == 0
     for column in summary.select_dtypes("number").columns:
         values = summary[column].to_numpy(float)
-        if column in ("break_even_mean", "break_even_median"):
+        # a confirmed summary holds the single-measurement one as <column>_single
+        base, single = column.removesuffix("_single"), column.endswith("_single")
+        undefined_mean = summary["n_break_even" + ("_single" if single else "")] == 0
+        if base in ("break_even_mean", "break_even_median"):
             assert (np.isfinite(values) | undefined_mean).all(), column
-        elif column in ("geomean_overhead_reduction", "median_overhead_reduction"):
+        elif base in ("geomean_overhead_reduction", "median_overhead_reduction"):
             continue  # undefined where no search had overhead (checked per row above)
         else:
             assert np.isfinite(values).all(), column
@@ -198,7 +205,8 @@ def test_summary_puts_our_numbers_beside_the_papers(workflow):
     for paper_value in ("1.11", "1.05", "1.04", "1.12", "> 95.0%", "92.0%", "83.0%", "87.5%",
                         "79.2%", "89.3%", "53.4%", "362", "1.77e+03"):
         assert paper_value in text, paper_value
-    rows = [line for line in text.splitlines() if line.startswith("| Geo-mean speedup")]
+    main_table = text.split("## Intervals and the paper")[0]
+    rows = [line for line in main_table.splitlines() if line.startswith("| Geo-mean speedup")]
     assert len(rows) == 4
     for row in rows:  # our value is a number, not a placeholder (marked when N differs)
         ours = row.rstrip(" |").rsplit("|", 1)[1].strip()
@@ -219,6 +227,18 @@ def test_summary_puts_our_numbers_beside_the_papers(workflow):
                     "| scikit-learn |", "| snakemake |"):
         assert package in text, package
     assert "```yaml" in text and "profile: test" in text
+    # issue 15: every headline number with its intervals, confirmed and single, a sentence
+    # each, the confirmation's cost, the trade and every timing job's drift
+    intervals = text.split("## Intervals and the paper")[1].split("\n## ")[0]
+    rows = [line for line in intervals.splitlines() if line.startswith("| Geo-mean speedup")]
+    assert len(rows) == 4 and all(row.count("[") == 2 for row in rows), rows
+    assert intervals.count("within its interval") + intervals.count("is above the paper's") \
+        + intervals.count("is below the paper's") >= 10
+    assert "## Confirmation" in text and "| render_time | 9 |" in text
+    assert "Kendall τ" in text
+    drift = text.split("## Drift")[1].split("\n## ")[0]
+    for scene in workflow.config["scenes"]:
+        assert f"| confirm_{scene} |" in drift and f"| tune-{scene}-0 |" in drift
     assert "## Run time" in text and "The estimate" in text
 
 
