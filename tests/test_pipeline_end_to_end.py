@@ -29,7 +29,7 @@ TRADEOFF_FIGURES = ("tradeoff_frontier", "tradeoff_hybrid_run", "tradeoff_model_
                     "tradeoff_repeats")
 FIGURES = PAPER_FIGURES + TRADEOFF_FIGURES
 # rule names: fig2 ... previews draw the paper's figures, fig_tradeoff the trade studies
-FIGURE_RULES = set(PAPER_FIGURES) | {"fig_tradeoff", "all"}
+FIGURE_RULES = set(PAPER_FIGURES) | {"fig_tradeoff", "fig_sensitivity", "all"}
 
 pytestmark = pytest.mark.slow
 
@@ -102,11 +102,18 @@ def test_every_figure_exists_as_png_and_pdf(workflow):
 
 def test_tradeoff_tables_are_complete_and_finite(workflow):
     # strategy descriptors that do not apply to a row are empty (epsilon of a search,
-    # iterations of a prediction, feature count of a table); every measured number is finite
-    descriptors = {"epsilon", "iterations", "n_features"}
+    # iterations of a prediction, feature count of a table, k of a full search: k is the
+    # number of searched parameters of the sensitivity study's reduced points, 11 the
+    # unmasked RBF beside them); every
+    # measured number is finite
+    descriptors = {"epsilon", "iterations", "n_features", "k"}
     for study in ("frontier", "hybrid_run", "model_size", "repeats"):
         table = pd.read_csv(workflow.results / "tradeoffs" / f"{study}_summary.csv")
         assert len(table) > 0, study
+        if "k" in table:
+            reduced = table["strategy"].str.startswith("reduced_")
+            assert reduced.any() and table.loc[reduced, "k"].between(1, 11).all(), study
+            assert table.loc[~reduced, "k"].isna().all(), study
         numbers = table.select_dtypes("number").drop(columns=descriptors, errors="ignore")
         assert numbers.shape[1] > 3 and np.isfinite(numbers.to_numpy(float)).all(), study
 
