@@ -81,3 +81,38 @@ def test_missing_files_are_named_by_option(tmp_path, capsys):
         main(["--summary", str(tmp_path / "nope.md")])
     assert exit_info.value.code == 2
     assert "--summary" in capsys.readouterr().err
+
+
+INTERVALS = """
+## Intervals and the paper
+
+Percentile bootstrap intervals (...). ≠ marks a paper value outside our interval.
+
+| Headline number | Paper | Ours, confirmed [95% interval] | Ours, single [95% interval] |
+|---|---|---|---|
+| Fig. 4 median speedup, sponza, render time | 1.11 | 1.27 [0.83–1.42] | 1.43 [1.27–1.48] ≠ |
+| Fig. 4 median speedup, car, render time | 1.02–1.04 | 1.83 [1.6–2.1] ≠ | 1.33 [1.14–1.37] ≠ |
+| Fig. 4 median speedup, car, total time | 1.02–1.04 | 7.79 [4.67–9.1] ≠ | 4.51 [4.34–5.16] ≠ |
+| Geo-mean speedup over the search, RBF, render time | 1.04 | 1.26 [0.952–1.62] | 1.31 [1.09–1.63] ≠ |
+
+Against the paper ...
+"""
+
+
+def test_with_intervals_the_headline_rows_carry_them_and_fig4_folds_per_objective():
+    text = SUMMARY.replace("## Per scene", INTERVALS + "\n## Per scene")
+    lines = results_block(text).splitlines()
+    table = [line for line in lines if line.startswith("| ")]
+    assert table[0] == ("| result | paper | ours, confirmed [95% interval] | "
+                        "ours, single [95% interval] |")
+    assert table[1] == "| Iterations per search N | 80 | 40 |  |"
+    assert ("| Fig. 4 median speedup, render time, range over 2 scenes | sponza 1.11, others "
+            "1.02–1.04 | 1.27–1.83 (paper outside 1 of 2) | 1.33–1.43 (paper outside 2 of 2) |"
+            in table)
+    assert any(line.startswith("| Fig. 4 median speedup, total time, range over 1 scene | ")
+               and "7.79–7.79 (paper outside 1 of 1)" in line for line in table)
+    assert ("| Speedup over search, RBF, render time | 1.04 | 1.26 [0.952–1.62] | "
+            "1.31 [1.09–1.63] ≠ |" in table)
+    # the comparison table's single values are not repeated beside the intervals
+    assert not any("| 1.03 |" in line for line in table)
+    assert "≠: the paper's value lies outside" in lines[-1]

@@ -2,9 +2,12 @@
 
 ``python -m bvhtune.plots.readme --summary results/summary.md --readme README.md
 [--figure results/figures/fig4.png --figure-out docs/figures/fig4_default.png]`` replaces the block
-between ``<!-- results:begin -->`` and ``<!-- results:end -->`` in the README with the summary's
-comparison table ("Our numbers beside the paper's"), the seven Fig. 4 rows folded into one range per
-objective so that the README stays short, and copies the figure the README shows. Both files are
+between ``<!-- results:begin -->`` and ``<!-- results:end -->`` in the README with the run's size (N,
+cameras, splits: the summary's comparison table, "Our numbers beside the paper's") and its headline
+numbers with their 95% intervals (the summary's "Intervals and the paper": confirmed medians and
+single frames, ≠ where the paper's value lies outside), the Fig. 4 rows folded into one range per
+objective so that the README stays short, and copies the figure the README shows.  A summary without
+intervals (an older run) gives the comparison table alone. Both files are
 written atomically, so an interrupted update leaves the old README in place.
 """
 
@@ -20,6 +23,8 @@ from bvhtune.atomic import atomic_path, write_text_atomic
 
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 COMPARISON_HEADING = "## Our numbers beside the paper's"
+INTERVALS_HEADING = "## Intervals and the paper"
+_FIG4_INTERVAL_PREFIX = "Fig. 4 median speedup, "
 _FIG4_PREFIX = "Fig. 4 median speedup of the converged configuration over the recommended one, "
 
 
@@ -27,19 +32,61 @@ class SummaryFormatError(ValueError):
     """The summary does not hold the table this module reads; the message names the file."""
 
 
-def _table_rows(markdown: str, heading: str, source: str) -> list[list[str]]:
-    """The body rows of the first table after ``heading``, as lists of cell texts."""
+def _table(markdown: str, heading: str, source: str) -> list[list[str]]:
+    """The header and body rows of the first table after ``heading``, as lists of cell texts."""
     at = markdown.find(heading)
     if at < 0:
         raise SummaryFormatError(f"{source}: no section {heading!r}")
     rows = []
     for line in markdown[at + len(heading):].lstrip("\n").splitlines():
+        if not rows and not line.startswith("|"):
+            continue  # the section's introduction
         if not line.startswith("|"):
             break
         rows.append([cell.strip() for cell in line.strip().strip("|").split("|")])
     if len(rows) < 3:
         raise SummaryFormatError(f"{source}: the table under {heading!r} has no rows")
-    return rows[2:]  # header and rule
+    return [rows[0], *rows[2:]]  # without the rule
+
+
+def _table_rows(markdown: str, heading: str, source: str) -> list[list[str]]:
+    """The body rows of the first table after ``heading``."""
+    return _table(markdown, heading, source)[1:]
+
+
+def _fig4_interval_range(cells: list[str]) -> str:
+    """'1.27 [0.83–1.42]', '1.28 [0.85–1.34] ≠' ... -> '1.27–1.28, paper outside 1 of 2'."""
+    estimates = [float(m.group(1)) for cell in cells
+                 if (m := re.match(r"\s*([0-9.eE+-]+)\s*\[", cell))]
+    if not estimates:
+        return "n/a"
+    outside = sum("≠" in cell for cell in cells)
+    return (f"{min(estimates):.3g}–{max(estimates):.3g} (paper outside {outside} of "
+            f"{len(estimates)})")
+
+
+def _interval_block(summary_text: str, source: str, size: list[list[str]]) -> list[str]:
+    """The README table from the summary's interval table (module docstring)."""
+    header, *rows = _table(summary_text, INTERVALS_HEADING, source)
+    ours = header[2:]
+    out = ["| result | paper | " + " | ".join(h.lower() for h in ours) + " |",
+           "|---|---|" + "---|" * len(ours)]
+    out += [f"| {_short(r[0])} | {r[2]} | " + " | ".join([r[3]] + [""] * (len(ours) - 1)) + " |"
+            for r in size]
+    fig4: dict[str, list[list[str]]] = {}
+    for r in rows:
+        if r[0].startswith(_FIG4_INTERVAL_PREFIX):
+            objective = r[0].rsplit(", ", 1)[-1]
+            fig4.setdefault(objective, []).append(r)
+    for objective, group in fig4.items():
+        scenes = f"{len(group)} scene" + ("s" if len(group) > 1 else "")
+        out.append(f"| Fig. 4 median speedup, {objective}, range over {scenes} | "
+                   f"sponza 1.11, others 1.02–1.04 | "
+                   + " | ".join(_fig4_interval_range([r[2 + j] for r in group])
+                                for j in range(len(ours))) + " |")
+    out += [f"| {_short(r[0])} | {' | '.join(r[1:])} |" for r in rows
+            if not r[0].startswith(_FIG4_INTERVAL_PREFIX)]
+    return out
 
 
 def _fig4_range(values: list[str]) -> str:
@@ -67,13 +114,16 @@ def _short(label: str) -> str:
 def results_block(summary_text: str, source: str = "summary.md") -> str:
     """The markdown that goes between the README's results markers."""
     rows = _table_rows(summary_text, COMPARISON_HEADING, source)
-    first_line = next((line for line in summary_text.splitlines() if line.startswith("# ")), "")
-    generated = re.search(r"Generated (.+?)\.\s", summary_text)
     fig4 = [row for row in rows if row[0].startswith(_FIG4_PREFIX)]
     # the run's size (N, cameras, splits) first, then Fig. 4, then the rest, in order
     first = [i for i, row in enumerate(rows) if row[0].startswith(_FIG4_PREFIX)]
     size = [row for i, row in enumerate(rows) if first and i < first[0]]
     others = [row for i, row in enumerate(rows) if row not in size and row not in fig4]
+    if INTERVALS_HEADING in summary_text:
+        out = _interval_block(summary_text, source, size)
+        out += ["", "Values with 95% bootstrap intervals; ≠: the paper's value lies outside. "
+                    "summary.md says which numbers depend on the number of iterations N."]
+        return "\n".join([_note(summary_text), ""] + out)
     out = ["| result | paper § | paper | ours |", "|---|---|---|---|"]
     out += [f"| {_short(row[0])} | {' | '.join(row[1:])} |" for row in size]
     if fig4:
@@ -87,10 +137,16 @@ def results_block(summary_text: str, source: str = "summary.md") -> str:
     if any("†" in line or "‡" in line for line in out):
         out += ["", "† depends on the number of iterations N directly, ‡ through the best "
                     "configuration found in N iterations (summary.md)."]
+    return "\n".join([_note(summary_text), ""] + out)
+
+
+def _note(summary_text: str) -> str:
+    """The block's first line: the profile, when and where."""
+    first_line = next((line for line in summary_text.splitlines() if line.startswith("# ")), "")
+    generated = re.search(r"Generated (.+?)\.\s", summary_text)
     note = f"*{first_line.lstrip('# ').strip()}"
     note += f", generated {generated.group(1)}" if generated else ""
-    note += "; speedups and fractions are geometric means*"
-    return "\n".join([note, ""] + out)
+    return note + "; speedups and fractions are geometric means*"
 
 
 def update_readme(readme: Path, summary: Path) -> str:
