@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from bvhtune.plots.converged import grouped_boxes
-from bvhtune.plots.speedup import predictor_series
+from bvhtune.plots.speedup import finish_predictor_axes, predictor_series
 from bvhtune.plots.style import OBJECTIVE_LABELS, PREDICTOR_COLOURS, PREDICTOR_LABELS, \
     new_figure
 
@@ -57,11 +57,7 @@ def draw_roofline_fraction(metrics: pd.DataFrame, objective: str,
             x = i - 0.4 + width * (j + 0.5) + 0.7 * width * offsets
             ax.scatter(x, part["roofline_fraction"], s=6, color="black", alpha=0.5, lw=0,
                        zorder=3)
-    ax.axhline(1.0, color="grey", lw=0.8, ls="--")
-    ax.set_ylabel("Fraction of the roofline (t_roof / t_pred)")
-    ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize="small", loc="lower right")
-    title = FIGURE_NUMBERS.get(objective, "")
-    ax.set_title(f"{title}: predictors vs. roofline, minimising {OBJECTIVE_LABELS[objective]}",
-                 fontsize="medium")
+    finish_predictor_axes(ax, "Fraction of the roofline (t_roof / t_pred)", "lower right",
+                          f"{FIGURE_NUMBERS.get(objective, '')}: predictors vs. roofline, "
+                          f"minimising {OBJECTIVE_LABELS[objective]}")
     return fig

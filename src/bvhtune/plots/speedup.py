@@ -22,7 +22,8 @@ from bvhtune.plots.converged import grouped_boxes
 from bvhtune.plots.style import OBJECTIVE_LABELS, PREDICTOR_COLOURS, PREDICTOR_LABELS, \
     new_figure, require_rows, scene_order
 
-__all__ = ["METRIC_COLUMNS", "FIGURE_NUMBERS", "draw_speedup_over_search", "predictor_series"]
+__all__ = ["METRIC_COLUMNS", "FIGURE_NUMBERS", "draw_speedup_over_search", "finish_predictor_axes",
+           "predictor_series"]
 
 METRIC_COLUMNS = ("scene", "split", "camera", "predictor", "objective",
                   "speedup_over_search", "roofline_fraction")
@@ -61,11 +62,17 @@ def draw_speedup_over_search(metrics: pd.DataFrame, objective: str,
                   {p: f"{PREDICTOR_LABELS.get(p, p)}, geo-mean {means[p]:.3f}"
                       f"{legend_interval(intervals, objective, p, 'geomean_speedup_over_search')}"
                    for p in series})
-    ax.axhline(1.0, color="grey", lw=0.8, ls="--")
-    ax.set_ylabel("Speedup over the search")
-    ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize="small", loc="upper right")
-    title = FIGURE_NUMBERS.get(objective, "")
-    ax.set_title(f"{title}: predictors vs. search, minimising {OBJECTIVE_LABELS[objective]}",
-                 fontsize="medium")
+    finish_predictor_axes(ax, "Speedup over the search", "upper right",
+                          f"{FIGURE_NUMBERS.get(objective, '')}: predictors vs. search, "
+                          f"minimising {OBJECTIVE_LABELS[objective]}")
     return fig
+
+
+def finish_predictor_axes(ax, ylabel: str, legend_loc: str, title: str) -> None:
+    """The parity line at 1 (as fast as the reference), labels, grid and legend of the
+    predictor figures (Fig. 6, 7, 9, 10)."""
+    ax.axhline(1.0, color="grey", lw=0.8, ls="--")
+    ax.set_ylabel(ylabel)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize="small", loc=legend_loc)
+    ax.set_title(title, fontsize="medium")
