@@ -94,6 +94,7 @@ Percentile bootstrap intervals (...). ≠ marks a paper value outside our interv
 | Fig. 4 median speedup, car, render time | 1.02–1.04 | 1.83 [1.6–2.1] ≠ | 1.33 [1.14–1.37] ≠ |
 | Fig. 4 median speedup, car, total time | 1.02–1.04 | 7.79 [4.67–9.1] ≠ | 4.51 [4.34–5.16] ≠ |
 | Geo-mean speedup over the search, RBF, render time | 1.04 | 1.26 [0.952–1.62] | 1.31 [1.09–1.63] ≠ |
+| Geo-mean overhead reduction, RBF, render time, car | 79.2% | 65.9% [32.3%–93.6%] (car) | 39.6% [8.5%–66.7%] ≠ (sponza) |
 
 Against the paper ...
 """
@@ -113,6 +114,9 @@ def test_with_intervals_the_headline_rows_carry_them_and_fig4_folds_per_objectiv
                and "7.79–7.79 (paper outside 1 of 1)" in line for line in table)
     assert ("| Speedup over search, RBF, render time | 1.04 | 1.26 [0.952–1.62] | "
             "1.31 [1.09–1.63] ≠ |" in table)
+    # a cell names its scene only where it is not the row's
+    assert ("| Overhead reduction, RBF, render time, car | 79.2% | 65.9% [32.3%–93.6%] | "
+            "39.6% [8.5%–66.7%] ≠ (sponza) |" in table)
     # the comparison table's single values are not repeated beside the intervals
     assert not any("| 1.03 |" in line for line in table)
     assert "≠: the paper's value lies outside" in lines[-1]

@@ -84,8 +84,12 @@ def _interval_block(summary_text: str, source: str, size: list[list[str]]) -> li
                    f"sponza 1.11, others 1.02–1.04 | "
                    + " | ".join(_fig4_interval_range([r[2 + j] for r in group])
                                 for j in range(len(ours))) + " |")
-    out += [f"| {_short(r[0])} | {' | '.join(r[1:])} |" for r in rows
-            if not r[0].startswith(_FIG4_INTERVAL_PREFIX)]
+    for r in rows:
+        if not r[0].startswith(_FIG4_INTERVAL_PREFIX):
+            # a cell's "(scene)" repeats the row's own scene
+            scene = f" ({r[0].rsplit(', ', 1)[-1]})"
+            cells = [c[:-len(scene)] if c.endswith(scene) else c for c in r[1:]]
+            out.append(f"| {_short(r[0])} | {' | '.join(cells)} |")
     return out
 
 
