@@ -58,7 +58,7 @@ def _evaluation(folder, value):
                    "role": "validation"}]).to_csv(folder / "splits.csv", index=False)
     pd.DataFrame([{"scene": "s", "split": 0, "camera": 3, "objective": "render_time",
                    "predictor": "rbf", "config_key": "k", "source": "trace",
-                   "feasible": True, **measured, "value": value}]
+                   **RECOMMENDED.to_dict(), "feasible": True, **measured, "value": value}]
                  ).to_csv(folder / "predictions.csv", index=False)
     for name in ("searches.csv", "recommended.csv", "models.csv"):
         pd.DataFrame(columns=columns(EVALUATION_TABLES[name])).to_csv(folder / name, index=False)
