@@ -19,6 +19,7 @@ docs/confirmation.md describes the stage.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -177,11 +178,7 @@ def run_confirm(args) -> int:
     job = args.job or f"confirm_{scene.name}"
     drift = pd.DataFrame(columns=list(DRIFT_COLUMNS))
     if args.repeats and len(mine):
-        from bvhtune.render.session import RenderSession
-
-        session = RenderSession(scene, width=settings.width, height=settings.height,
-                                max_bounces=settings.max_bounces, seed=settings.render_seed,
-                                threads=settings.threads)
+        session = settings.session(scene)
         first = int(mine["camera"].min())
         with DriftMonitor(session, cameras[first], job=job, scene=scene.name,
                           camera_index=first, objectives=objectives,
@@ -246,19 +243,14 @@ def _add_session_arguments(p) -> None:
                    help="seed of the interleaved order (default 0)")
 
 
-def _session(args, width=None, height=None):
+def _session(args):
     """(scene, cameras, settings, session) with the settings of the scene's traces."""
-    from bvhtune.render.session import RenderSession
     from bvhtune.scene import load_scene
     from bvhtune.scene.cameras import read_cameras
 
     settings = _scene_settings(args.traces, _scene_name(args.scene))
     scene = load_scene(args.scene, detail=settings.detail)
-    session = RenderSession(scene, width=width or settings.width,
-                            height=height or settings.height,
-                            max_bounces=settings.max_bounces, seed=settings.render_seed,
-                            threads=settings.threads)
-    return scene, read_cameras(args.cameras), settings, session
+    return scene, read_cameras(args.cameras), settings, settings.session(scene)
 
 
 def _spaced(n: int, k: int) -> list[int]:
@@ -296,14 +288,11 @@ def run_frame_size(args) -> int:
     from bvhtune.contracts import write_table
     from bvhtune.evaluate.protocol import load_traces
     from bvhtune.evaluate.tradeoff.confirm_repeats import frame_size_agreement
-    from bvhtune.render.session import RenderSession
-
     scene, cameras, settings, small = _session(args)
     width, height = args.size
     if (width, height) == (settings.width, settings.height):
         raise UserError(f"--size {width} {height} is the traces' own frame size")
-    large = RenderSession(scene, width=width, height=height, max_bounces=settings.max_bounces,
-                          seed=settings.render_seed, threads=settings.threads)
+    large = dataclasses.replace(settings, width=width, height=height).session(scene)
     traces, _, _ = load_traces(args.traces)
     traces = traces[traces["scene"].astype(str) == scene.name]
     objectives = args.objectives or sorted(traces["objective"].unique())

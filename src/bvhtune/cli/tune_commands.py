@@ -143,13 +143,10 @@ class _DriftProbes:
         self.made = self.start = None
 
     def _make(self, scene, settings):
-        from bvhtune.render.session import RenderSession
         from bvhtune.scene.cameras import read_cameras
         from bvhtune.tune.drift import drift_probe
 
-        session = RenderSession(scene, width=settings.width, height=settings.height,
-                                max_bounces=settings.max_bounces, seed=settings.render_seed,
-                                threads=settings.threads)
+        session = settings.session(scene)
         cameras = read_cameras(self.args.cameras)
         self.first = (self.args.camera or [0])[0]
         self.camera = cameras[self.first]

@@ -102,14 +102,8 @@ class CachedRenderMeasure:
                     f"{self.scene_paths[scene_name]} holds scene {scene.name!r}, but the traces "
                     f"are of scene {scene_name!r}"
                 )
-            if self.session_factory is not None:
-                session = self.session_factory(scene, settings)
-            else:
-                from bvhtune.render.session import RenderSession
-
-                session = RenderSession(scene, width=settings.width, height=settings.height,
-                                        max_bounces=settings.max_bounces,
-                                        seed=settings.render_seed, threads=settings.threads)
+            session = (self.session_factory(scene, settings) if self.session_factory is not None
+                       else settings.session(scene))
             self._cameras[scene_name] = read_cameras(self.camera_paths[scene_name])
             self._sessions[scene_name] = session
         return self._sessions[scene_name], self._cameras[scene_name]

@@ -469,13 +469,7 @@ def run_baseline(
 
 
 def _make_session(factory, scene, settings: MeasurementSettings):
-    if factory is not None:
-        return factory(scene, settings)
-    from bvhtune.render.session import RenderSession
-
-    return RenderSession(scene, width=settings.width, height=settings.height,
-                         max_bounces=settings.max_bounces, seed=settings.render_seed,
-                         threads=settings.threads)
+    return factory(scene, settings) if factory is not None else settings.session(scene)
 
 
 def _camera_measure(session, camera, settings: MeasurementSettings) -> Measure:

@@ -139,6 +139,15 @@ class MeasurementSettings:
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
             raise ValueError(f"measurement setting 'threads' must be a positive integer or None, got {self.threads!r}")
 
+    def session(self, scene):
+        """A :class:`~bvhtune.render.session.RenderSession` of ``scene`` with these settings
+        (its constructor warms up the JIT, outside every timing)."""
+        from bvhtune.render.session import RenderSession
+
+        return RenderSession(scene, width=self.width, height=self.height,
+                             max_bounces=self.max_bounces, seed=self.render_seed,
+                             threads=self.threads)
+
     def to_dict(self) -> dict[str, Any]:
         return dict(self._dict)
 
