@@ -132,42 +132,38 @@ def run_tune(args: argparse.Namespace) -> int:
 
 
 class _DriftProbes:
-    """The tune job's drift (bvhtune.tune.drift): the start probe when the job's render
-    session is made (before its first search, on its first camera), the end probe after
-    its last search.  A job that replays everything from the cache or from existing trace
-    files makes no session and measures no drift: its table is empty."""
+    """The tune job's drift (bvhtune.tune.drift): a :class:`~bvhtune.tune.drift.DriftMonitor`
+    entered when the job's render session is made (before its first search, on its first
+    camera) and left after its last search.  A job that replays everything from the cache or
+    from existing trace files makes no session and measures no drift: its table is empty."""
 
     def __init__(self, args, settings, objectives):
         self.args, self.settings, self.objectives = args, settings, objectives
         self.session = self._make
-        self.made = self.start = None
+        self.monitor = None
 
     def _make(self, scene, settings):
         from bvhtune.scene.cameras import read_cameras
-        from bvhtune.tune.drift import drift_probe
+        from bvhtune.tune.drift import DriftMonitor
 
         session = settings.session(scene)
-        cameras = read_cameras(self.args.cameras)
-        self.first = (self.args.camera or [0])[0]
-        self.camera = cameras[self.first]
-        self.scene = scene.name
-        self.start = drift_probe(session, self.camera, frame=settings.frame,
-                                 repeats=self.args.drift_repeats)
-        self.made = session
+        first = (self.args.camera or [0])[0]
+        self.monitor = DriftMonitor(session, read_cameras(self.args.cameras)[first],
+                                    job=self.args.writer, scene=scene.name, camera_index=first,
+                                    objectives=self.objectives, repeats=self.args.drift_repeats,
+                                    frame=settings.frame).__enter__()
         return session
 
     def write(self) -> None:
         import pandas as pd
 
         from bvhtune.contracts import write_table
-        from bvhtune.tune.drift import DRIFT_COLUMNS, drift_probe, drift_record
+        from bvhtune.tune.drift import DRIFT_COLUMNS
 
         table = pd.DataFrame(columns=list(DRIFT_COLUMNS))
-        if self.made is not None:
-            end = drift_probe(self.made, self.camera, frame=self.settings.frame,
-                              repeats=self.args.drift_repeats)
-            table = drift_record(self.start, end, job=self.args.writer, scene=self.scene,
-                                 camera=self.first, objectives=self.objectives)
+        if self.monitor is not None:
+            self.monitor.__exit__(None, None, None)
+            table = self.monitor.table
         write_table(table, self.args.drift, "drift")
 
 
