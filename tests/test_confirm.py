@@ -34,7 +34,15 @@ from bvhtune.evaluate.confirmed import (
     single_view,
     summary_both,
 )
-from bvhtune.tune.drift import DriftMonitor, drift_probe, drift_record, flag_drift
+from bvhtune.tune.drift import (
+    DRIFT_COLUMNS,
+    DriftMonitor,
+    DriftSessions,
+    drift_objectives,
+    drift_probe,
+    drift_record,
+    flag_drift,
+)
 from bvhtune.evaluate.intervals import predictor_intervals
 from bvhtune.evaluate.measure import CachedRenderMeasure, trace_settings
 from bvhtune.evaluate.metrics import converged_speedups, predictor_metrics
@@ -240,6 +248,30 @@ def test_drift_flags_against_the_confirmed_spread(run):
                      camera=0)
     with pytest.raises(ValueError, match="spread"):
         flag_drift(table, med, spread="sd")
+
+
+def test_drift_sessions_probe_the_first_session_made(run, tmp_path):
+    made = []
+
+    def make(scene, settings):
+        made.append(scene.name)
+        return run.session
+
+    sessions = DriftSessions(job="reduced_box", cameras=lambda name: run.cameras,
+                             camera_index=lambda name: 2, repeats=1, make=make,
+                             objectives=("render_cost", "render_time"))
+    assert sessions.finish().empty and list(sessions.finish().columns) == list(DRIFT_COLUMNS)
+    settings = MeasurementSettings(width=16, height=12)
+    # one session per scene name, the probe started by the first one
+    assert sessions(run.scene, settings) is run.session
+    assert sessions(run.scene, settings) is run.session and made == [SCENE]
+    table = sessions.write(tmp_path / "drift.csv")
+    assert list(table["objective"]) == ["render_time"]  # render_cost's drift is 1 by definition
+    assert table["camera"].tolist() == [2] and table["job"].tolist() == ["reduced_box"]
+    assert sessions.finish() is table  # the end probe is taken once
+    assert pd.read_csv(tmp_path / "drift.csv")["ratio"].iloc[0] == table["ratio"].iloc[0]
+    assert drift_objectives(["render_cost"]) == ("render_cost",)  # the deterministic twin
+    assert drift_objectives(["total_time", "render_cost", "total_time"]) == ("total_time",)
 
 
 # -- metrics from confirmed values -------------------------------------------------------------

@@ -142,7 +142,10 @@ def test_trade_reads_rounds_back(run, mesh_dir):
                  "--cameras", str(run / f"cameras_{name}.csv"), "--traces", *traces,
                  "--candidates", str(run / "confirm" / "candidates.csv"),
                  "--camera-count", "1", "--repeats", "1", "3", "--n-resamples", "20",
-                 "--out", str(run / "trade.csv"), "--raw", str(run / "trade_raw.csv")]) == 0
+                 "--out", str(run / "trade.csv"), "--raw", str(run / "trade_raw.csv"),
+                 "--drift", str(run / "trade_drift.csv"), "--drift-repeats", "1"]) == 0
+    drift = pd.read_csv(run / "trade_drift.csv")  # issue 15: render_cost only, exactly 1
+    assert set(drift["job"]) == {"confirm_trade"} and (drift["ratio"] == 1.0).all()
     trade = pd.read_csv(run / "trade.csv")
     assert list(trade["repeats"]) == [1, 3]
     assert (trade["median_relative_width"] == 0).all()  # render_cost: every repeat equal

@@ -45,7 +45,15 @@ def test_morris_sobol_reduced_and_metrics_run_and_write_their_tables(box, traces
     samples, analysis = folder / "samples.csv", folder / "analysis.csv"
     assert main(["sensitivity", "morris", "--scene", str(scene), "--cameras", str(cameras),
                  "--trajectories", "1", *SMALL, "--cache", str(traces / "cache"),
-                 "--samples", str(samples), "--analysis", str(analysis)]) == 0
+                 "--samples", str(samples), "--analysis", str(analysis),
+                 "--drift", str(folder / "drift_morris.csv"), "--drift-repeats", "1",
+                 "--job", "sensitivity_morris_box"]) == 0
+    # issue 15: the timing job's drift, its first camera's recommended configuration, for
+    # the timed objectives (render_cost's drift is 1 by construction)
+    drift = read_table(folder / "drift_morris.csv", "drift")
+    assert list(drift["objective"]) == ["render_time", "total_time"]
+    assert set(drift["job"]) == {"sensitivity_morris_box"} and set(drift["camera"]) == {0}
+    assert (drift["ratio"] > 0).all() and (drift["elapsed_s"] > 0).all()
     table = read_table(analysis, "morris_analysis")
     # start, middle, end of four cameras: 0, 1, 3; three objectives; eleven parameters
     assert sorted(table["camera"].unique()) == [0, 1, 3]
@@ -69,7 +77,18 @@ def test_morris_sobol_reduced_and_metrics_run_and_write_their_tables(box, traces
     assert main(["sensitivity", "reduced", "--scene", str(scene), "--cameras", str(cameras),
                  "--ranking", str(out["ranking"]), "--k", "2", "--camera", "2",
                  "--objective", "render_time", "--iterations", "14", *SMALL,
-                 "--cache", str(traces / "cache"), "--out", str(traces)]) == 0
+                 "--cache", str(traces / "cache"), "--out", str(traces),
+                 "--drift", str(folder / "drift_reduced.csv"), "--drift-repeats", "1"]) == 0
+    drift = read_table(folder / "drift_reduced.csv", "drift")
+    assert list(drift["objective"]) == ["render_time"] and set(drift["camera"]) == {2}
+    assert set(drift["job"]) == {"reduced"}  # --job defaults to --writer
+    # a resumed job measures nothing: no session, no drift
+    assert main(["sensitivity", "reduced", "--scene", str(scene), "--cameras", str(cameras),
+                 "--ranking", str(out["ranking"]), "--k", "2", "--camera", "2",
+                 "--objective", "render_time", "--iterations", "14", *SMALL,
+                 "--cache", str(traces / "cache"), "--out", str(traces),
+                 "--drift", str(folder / "drift_resumed.csv")]) == 0
+    assert read_table(folder / "drift_resumed.csv", "drift").empty
     reduced = sorted((traces / "reduced").rglob("camera_*.json"))
     assert [p.relative_to(traces).as_posix() for p in reduced] == [
         "reduced/box/render_time/k02/camera_0002.json"]

@@ -334,18 +334,30 @@ def test_tradeoff_commands_end_to_end(baseline, tmp_path, capsys):
                  "--out", str(out / "evaluation")]) == 0
     assert main(["tradeoff", "hybrid-run", *rendering, "--cache", str(b.out / "cache"),
                  "--objectives", "render_time", "--epsilons", "0", "1", "--predictors",
-                 "nearest", *rbf, "--out", str(out / "t")]) == 0
+                 "nearest", *rbf, "--out", str(out / "t"),
+                 "--drift", str(out / "drift" / "hybrid.csv"), "--drift-repeats", "1"]) == 0
     assert main(["tradeoff", "frontier", "--evaluation", str(out / "evaluation"),
                  "--hybrid-run", str(out / "t" / "hybrid_run.csv"), "--caps", "5", "80",
                  "--out", str(out / "t")]) == 0
     assert main(["tradeoff", "model-size", *rendering, "--cache", str(b.out / "cache"),
                  "--splits", str(out / "evaluation" / "splits.csv"), "--objectives",
                  "render_time", "--features", "6", "12", "--table-fractions", "0.5", "1",
-                 *rbf, "--out", str(out / "t")]) == 0
+                 *rbf, "--out", str(out / "t"),
+                 "--drift", str(out / "drift" / "model_size.csv"), "--drift-repeats", "1"]) == 0
     assert main(["tradeoff", "repeats", *rendering, "--objectives", "render_time",
                  "--scenes", SCENES[0], "--top-k", "3", "--repeats", "1", "2", "--trials",
-                 "2", "--out", str(out / "t")]) == 0
+                 "2", "--out", str(out / "t"), "--drift", str(out / "drift" / "repeats.csv"),
+                 "--drift-repeats", "1"]) == 0
     t = out / "t"
+    # issue 15: each measuring study's drift (a study that rendered nothing has none)
+    for name, job in (("hybrid", "tradeoff_hybrid_run"), ("model_size", "tradeoff_model_size"),
+                      ("repeats", "tradeoff_repeats")):
+        drift = pd.read_csv(out / "drift" / f"{name}.csv")
+        assert set(drift["job"]) <= {job}, name
+        if len(drift):
+            assert list(drift["objective"]) == ["render_time"], name
+            assert set(drift["camera"]) == {0} and set(drift["scene"]) <= set(SCENES), name
+    assert len(pd.read_csv(out / "drift" / "repeats.csv")) == 1  # it always measures
     frontier = pd.read_csv(t / "frontier_summary.csv")
     caps = set(frontier.loc[frontier["strategy"] == "search", "iterations"])
     assert caps == {5, ITERATIONS}  # 80 exceeds the searches' 12 iterations

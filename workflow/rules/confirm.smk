@@ -4,8 +4,10 @@
 # split (the profile's own camera normalisation: the other readings keep their single
 # measurements); `confirm` is one timing job per scene that measures every distinct
 # configuration confirm.repeats times in a seeded interleaved order, with a drift probe at
-# its start and end; `confirm_gather` joins the scenes and flags the timing jobs (tune and
-# confirmation) whose drift exceeds the confirmed spread.  confirm.repeats 0: no rules.
+# its start and end; `confirm_gather` joins the scenes and flags the timing jobs whose
+# drift exceeds the confirmed spread (every job that claims timing=1 and writes a drift
+# table).  confirm.repeats 0: no rules.
+
 
 if CONFIRMING:
 
@@ -69,9 +71,36 @@ if CONFIRMING:
         input:
             medians=expand(artifact_path("confirm_scene_medians"), scene=SCENES),
             raw=expand(artifact_path("confirm_scene_raw"), scene=SCENES),
-            drift=[
-                *[drift_file(job) for job in tune_jobs()],
-                *[drift_file(f"confirm_{scene}") for scene in SCENES],
+            # every timing job's drift table (a function: the sensitivity and trade-off
+            # stages' switches are defined by later rule files): the tune and confirmation
+            # jobs, the probes once their rule writes one, the trade studies, Morris and
+            # the reduced searches, and the trade-off studies that measure
+            drift=lambda wildcards: [
+                drift_file(job)
+                for job in [
+                    *tune_jobs(),
+                    *[f"confirm_{scene}" for scene in SCENES],
+                    *(
+                        [f"probe_{scene}" for scene in SCENES]
+                        if "drift" in rules.probe.output.keys()
+                        else []
+                    ),
+                    *(["confirm_trade"] if _trade_scenes("trade") else []),
+                    *(["confirm_frame_size"] if _trade_scenes("frame_size") else []),
+                    *(
+                        [f"sensitivity_morris_{scene}" for scene in SENS_SCENES]
+                        if SENSITIVE
+                        else []
+                    ),
+                    *(
+                        [f"reduced_{scene}" for scene in SENS_SCENES]
+                        if REDUCING
+                        else []
+                    ),
+                    "tradeoff_hybrid_run",
+                    "tradeoff_model_size",
+                    "tradeoff_repeats",
+                ]
             ],
             code=stage_code("confirm"),
         output:
@@ -110,6 +139,7 @@ if CONFIRMING:
             output:
                 table=artifact_path("confirm_trade"),
                 raw=artifact_path("confirm_trade_raw"),
+                drift=drift_file("confirm_trade"),
             log:
                 f"{RESULTS}/logs/confirm_trade.log",
             benchmark:
@@ -125,11 +155,13 @@ if CONFIRMING:
                 repeats=" ".join(map(str, TRADE["repeats"])),
                 resamples=TRADE["n_resamples"],
                 seed=CONFIRM["seed"],
+                drift_repeats=CONFIRM["drift_repeats"],
             shell:
                 "bvhtune confirm trade --scene {input.scene} --cameras {input.cameras}"
                 " --candidates {input.candidates} --traces {input.traces}"
                 " --camera-count {params.cameras} --repeats {params.repeats}"
                 " --n-resamples {params.resamples} --seed {params.seed}"
+                " --drift {output.drift} --drift-repeats {params.drift_repeats}"
                 " --out {output.table} --raw {output.raw} > {log} 2>&1"
 
     if _trade_scenes("frame_size"):
@@ -144,6 +176,7 @@ if CONFIRMING:
             output:
                 table=artifact_path("frame_size_agreement"),
                 raw=artifact_path("frame_size_medians"),
+                drift=drift_file("confirm_frame_size"),
             log:
                 f"{RESULTS}/logs/confirm_frame_size.log",
             benchmark:
@@ -161,9 +194,11 @@ if CONFIRMING:
                 size=" ".join(map(str, FRAME_SIZE["size"])),
                 objectives=" ".join(OBJECTIVES),
                 seed=CONFIRM["seed"],
+                drift_repeats=CONFIRM["drift_repeats"],
             shell:
                 "bvhtune confirm frame-size --scene {input.scene} --cameras {input.cameras}"
                 " --traces {input.traces} --camera-count {params.cameras}"
                 " --objectives {params.objectives} --top-k {params.top_k}"
                 " --repeats {params.repeats} --size {params.size} --seed {params.seed}"
+                " --drift {output.drift} --drift-repeats {params.drift_repeats}"
                 " --out {output.table} --raw {output.raw} > {log} 2>&1"

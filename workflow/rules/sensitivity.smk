@@ -1,13 +1,15 @@
 # Which parameters matter (issue 18, docs/sensitivity.md).
 #
 #   sensitivity_morris   Morris elementary effects at the start, middle and end cameras of
-#                        each scene: timing job (its measurements go to the shared cache)
+#                        each scene: timing job (its measurements go to the shared cache;
+#                        its drift to <RESULTS>/drift/sensitivity_morris_<scene>.csv)
 #   sensitivity_sobol    Sobol indices on a random forest fitted to every measured sample of
 #                        the scene (traces and Morris); the reduced searches' ranking from
 #                        the samples of every camera but the searched ones; computes only
 #   reduced              Nelder-Mead over each scene's top-k parameters, the others at the
 #                        recommended values, on cameras left out of the ranking, and the RBF
 #                        model trained and queried on each reduced action space: timing job
+#                        (its drift: <RESULTS>/drift/reduced_<scene>.csv)
 #   reduced_metrics      the reduced searches against the full ones (k = 11: the full search)
 #   fig_sensitivity      heatmap (Morris mu*, sigma), ranks along the path, interacting pairs
 #
@@ -75,6 +77,7 @@ if SENSITIVE:
         output:
             samples=sens_file("morris_samples"),
             analysis=sens_file("morris_analysis"),
+            drift=drift_file("sensitivity_morris_{sens_scene}"),
         log:
             f"{RESULTS}/logs/{{sens_scene}}/sensitivity_morris.log",
         benchmark:
@@ -93,12 +96,15 @@ if SENSITIVE:
             levels=SENSITIVITY["morris"]["levels"],
             seed=SENSITIVITY["morris"]["seed"],
             measurement=lambda wildcards: measurement_arguments(wildcards.sens_scene),
+            drift_repeats=CONFIRM["drift_repeats"],
         shell:
             "bvhtune sensitivity morris --scene {input.scene} --cameras {input.cameras}"
             " {params.positions} {params.objectives} --trajectories {params.trajectories}"
             " --levels {params.levels} --seed {params.seed} {params.measurement}"
             " --cache {params.cache} --writer sensitivity-{wildcards.sens_scene}"
-            " --samples {output.samples} --analysis {output.analysis} > {log} 2>&1"
+            " --samples {output.samples} --analysis {output.analysis}"
+            " --drift {output.drift} --drift-repeats {params.drift_repeats}"
+            " --job sensitivity_morris_{wildcards.sens_scene} > {log} 2>&1"
 
     rule sensitivity_sobol:
         """Sobol indices on a random-forest surrogate of the scene's measured samples, and
@@ -195,6 +201,7 @@ if REDUCING:
         output:
             traces=reduced_traces("{sens_scene}"),
             rbf=sens_file("reduced_rbf"),
+            drift=drift_file("reduced_{sens_scene}"),
         log:
             f"{RESULTS}/logs/{{sens_scene}}/reduced.log",
         benchmark:
@@ -217,6 +224,7 @@ if REDUCING:
             remeasure=remeasure_argument(),
             rbf=rbf_arguments(),
             rbf_seed=EVALUATION["seed"],
+            drift_repeats=CONFIRM["drift_repeats"],
         shell:
             "bvhtune sensitivity reduced --scene {input.scene} --cameras {input.cameras}"
             " --ranking {input.ranking} {params.ks} {params.cameras} {params.objectives}"
@@ -224,7 +232,9 @@ if REDUCING:
             " {params.remeasure} --cache {params.cache}"
             " --writer reduced-{wildcards.sens_scene} --out {params.out}"
             " --traces {input.traces} --rbf-predictions {output.rbf} {params.rbf}"
-            " --rbf-seed {params.rbf_seed} > {log} 2>&1"
+            " --rbf-seed {params.rbf_seed} --drift {output.drift}"
+            " --drift-repeats {params.drift_repeats} --job reduced_{wildcards.sens_scene}"
+            " > {log} 2>&1"
 
     rule reduced_metrics:
         """The reduced searches against the full ones: iterations to 95% of the full best

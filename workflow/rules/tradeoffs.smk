@@ -11,7 +11,8 @@
 #   tradeoff_repeats     repeats per measurement against ranking stability; re-measures the
 #                        searches' best configurations: timing job
 #
-# Layout: <RESULTS>/tradeoffs/*.csv|json, <RESULTS>/figures/tradeoff_*.png|pdf.  Like every
+# Layout: <RESULTS>/tradeoffs/*.csv|json, <RESULTS>/figures/tradeoff_*.png|pdf; each timing
+# job's drift (issue 15) at <RESULTS>/drift/tradeoff_<study>.csv.  Like every
 # measuring job, the timing jobs append to the undeclared measurement cache <RESULTS>/cache
 # (their own segments).  The figures read only the summary tables.
 
@@ -107,6 +108,7 @@ rule tradeoff_hybrid_run:
         indicators=[indicators_csv(scene) for scene in SCENES],
     output:
         **artifacts("hybrid_run", "hybrid_run_summary", "hybrid_run_meta"),
+        drift=drift_file("tradeoff_hybrid_run"),
     log:
         f"{RESULTS}/logs/tradeoffs/hybrid_run.log",
     benchmark:
@@ -128,6 +130,7 @@ rule tradeoff_hybrid_run:
         runs=TRADEOFFS["hybrid"]["runs"],
         seed=TRADEOFFS["hybrid"]["seed"],
         rbf=rbf_arguments(),
+        drift_repeats=CONFIRM["drift_repeats"],
     shell:
         "bvhtune tradeoff hybrid-run --traces {input.traces}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
@@ -135,7 +138,8 @@ rule tradeoff_hybrid_run:
         " --cache {params.cache} --writer tradeoff-hybrid --scenes {params.scenes}"
         " --objectives {params.objectives} --epsilons {params.epsilons}"
         " --predictors {params.predictors} --starts {params.starts} --runs {params.runs}"
-        " --seed {params.seed} {params.rbf} --out {params.out} > {log} 2>&1"
+        " --seed {params.seed} {params.rbf} --drift {output.drift}"
+        " --drift-repeats {params.drift_repeats} --out {params.out} > {log} 2>&1"
 
 
 rule tradeoff_frontier:
@@ -183,6 +187,7 @@ rule tradeoff_model_size:
             "model_size_summary",
             "model_size_meta",
         ),
+        drift=drift_file("tradeoff_model_size"),
     log:
         f"{RESULTS}/logs/tradeoffs/model_size.log",
     benchmark:
@@ -202,6 +207,7 @@ rule tradeoff_model_size:
         seed=TRADEOFFS["model_size"]["seed"],
         ridge=EVALUATION["ridge_alpha"],
         rbf=rbf_arguments(),
+        drift_repeats=CONFIRM["drift_repeats"],
     shell:
         "bvhtune tradeoff model-size --traces {input.traces} --splits {input.splits}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
@@ -209,7 +215,8 @@ rule tradeoff_model_size:
         " --cache {params.cache} --writer tradeoff-model-size"
         " --objectives {params.objectives} --features {params.features}"
         " --table-fractions {params.fractions} --seed {params.seed}"
-        " --ridge-alpha {params.ridge} {params.rbf} --out {params.out} > {log} 2>&1"
+        " --ridge-alpha {params.ridge} {params.rbf} --drift {output.drift}"
+        " --drift-repeats {params.drift_repeats} --out {params.out} > {log} 2>&1"
 
 
 rule tradeoff_repeats:
@@ -226,6 +233,7 @@ rule tradeoff_repeats:
             "repeats_summary",
             "repeats_meta",
         ),
+        drift=drift_file("tradeoff_repeats"),
     log:
         f"{RESULTS}/logs/tradeoffs/repeats.log",
     benchmark:
@@ -245,12 +253,14 @@ rule tradeoff_repeats:
         repeats=" ".join(map(str, TRADEOFFS["repeats"]["repeats"])),
         trials=TRADEOFFS["repeats"]["trials"],
         seed=TRADEOFFS["repeats"]["seed"],
+        drift_repeats=CONFIRM["drift_repeats"],
     shell:
         "bvhtune tradeoff repeats --traces {input.traces}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
         " --scenes {params.scenes} --objectives {params.objectives}"
         " --cameras-per-scene {params.cameras} --top-k {params.top_k}"
         " --repeats {params.repeats} --trials {params.trials} --seed {params.seed}"
+        " --drift {output.drift} --drift-repeats {params.drift_repeats}"
         " --out {params.out} > {log} 2>&1"
 
 

@@ -11,6 +11,8 @@ configurations they compare, R times each, interleaved (:mod:`bvhtune.evaluate.c
   threads and detail), the interleaved plan, and a drift probe of the job's first camera
   (its recommended configuration) at the start and at the end (:mod:`bvhtune.tune.drift`);
   the probes and repeats bypass the measurement cache (a repeat must be a new frame);
+* ``trade`` and ``frame-size`` are the trade studies' timing jobs; with ``--drift`` each
+  writes its drift table (a probe of its first camera around its measurements);
 * ``gather`` joins the scenes' tables and flags every timing job whose drift exceeds the
   confirmed spread (:func:`bvhtune.tune.drift.flag_drift`).
 
@@ -19,12 +21,14 @@ docs/confirmation.md describes the stage.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import sys
 from pathlib import Path
 
 from bvhtune.cli import arguments
 from bvhtune.cli.main import UserError
+from bvhtune.cli.sensitivity_commands import add_drift_arguments
 
 
 def register(subparsers) -> None:
@@ -77,6 +81,7 @@ def register(subparsers) -> None:
                     help="bootstrap draws of each width (default 1000)")
     tr.add_argument("--out", required=True, type=Path, help="the trade table (CSV)")
     tr.add_argument("--raw", required=True, type=Path, help="its raw repeats (CSV)")
+    add_drift_arguments(tr, "confirm_trade")
     tr.set_defaults(func=run_trade)
 
     fs = sub.add_parser("frame-size", help="Kendall τ of a search's top configurations at the "
@@ -94,6 +99,7 @@ def register(subparsers) -> None:
                     metavar=("WIDTH", "HEIGHT"), help="the larger frame (default 128 128, §3.3)")
     fs.add_argument("--out", required=True, type=Path, help="the agreement table (CSV)")
     fs.add_argument("--raw", required=True, type=Path, help="the medians at both sizes (CSV)")
+    add_drift_arguments(fs, "confirm_frame_size")
     fs.set_defaults(func=run_frame_size)
 
     o = sub.add_parser("overlap", help="do two runs' headline intervals overlap? (issue 15's "
@@ -253,6 +259,27 @@ def _session(args):
     return scene, read_cameras(args.cameras), settings, settings.session(scene)
 
 
+@contextlib.contextmanager
+def _drift(args, session, cameras, scene, picked, objectives, frame):
+    """A trade study's drift (``--drift``): a
+    :class:`~bvhtune.tune.drift.DriftMonitor` on its first camera around the block, its
+    table written after it (empty without cameras)."""
+    from bvhtune.contracts import write_table
+    from bvhtune.tune.drift import DriftMonitor, drift_objectives, empty_drift
+
+    if args.drift is None or not picked or not len(objectives):
+        yield
+        if args.drift is not None:
+            write_table(empty_drift(), args.drift, "drift")
+        return
+    first = int(picked[0])
+    with DriftMonitor(session, cameras[first], job=args.job, scene=scene.name,
+                      camera_index=first, objectives=drift_objectives(objectives),
+                      repeats=args.drift_repeats, frame=frame) as monitor:
+        yield
+    write_table(monitor.table, args.drift, "drift")
+
+
 def _spaced(n: int, k: int) -> list[int]:
     """``k`` camera indices evenly spaced over ``0..n-1`` (the path's start and end)."""
     import numpy as np
@@ -271,10 +298,11 @@ def run_trade(args) -> int:
     picked = [c for c in _spaced(len(cameras), args.camera_count)
               if c in set(mine["camera"].astype(int))]
     mine = mine[mine["camera"].astype(int).isin(picked)]
-    result = confirm(session, cameras, mine, repeats=max(args.repeats), seed=args.seed,
-                     frame=settings.frame, warmup=1,
-                     progress=lambda m: print(m, file=sys.stderr))
     objectives = sorted(mine["objective"].unique())
+    with _drift(args, session, cameras, scene, picked, objectives, settings.frame):
+        result = confirm(session, cameras, mine, repeats=max(args.repeats), seed=args.seed,
+                         frame=settings.frame, warmup=1,
+                         progress=lambda m: print(m, file=sys.stderr))
     trade = repeats_trade(result.raw, objectives, args.repeats, n_resamples=args.n_resamples,
                           random_state=args.seed)
     trade.insert(0, "scene", scene.name)
@@ -297,9 +325,11 @@ def run_frame_size(args) -> int:
     traces = traces[traces["scene"].astype(str) == scene.name]
     objectives = args.objectives or sorted(traces["objective"].unique())
     picked = _spaced(len(cameras), args.camera_count)
-    _, medians, agreement = frame_size_agreement(
-        traces, [small, large], cameras, picked, objectives=objectives, top_k=args.top_k,
-        repeats=args.repeats, seed=args.seed)
+    # the drift at the traces' frame size (the one every other job measures at)
+    with _drift(args, small, cameras, scene, picked, objectives, settings.frame):
+        _, medians, agreement = frame_size_agreement(
+            traces, [small, large], cameras, picked, objectives=objectives, top_k=args.top_k,
+            repeats=args.repeats, seed=args.seed)
     write_table(medians, args.raw, "frame_size_medians")
     write_table(agreement, args.out, "frame_size_agreement")
     return 0

@@ -3,7 +3,9 @@
 * ``bvhtune sensitivity morris --scene S.yaml --cameras cams.csv --samples F --analysis F
   [--trajectories 6 --levels 4 --seed 0 --position start ... --objective O ...]``: Morris
   elementary effects measured at the start, middle and end cameras (a timing job;
-  :func:`bvhtune.tune.sensitivity.run_morris`).
+  :func:`bvhtune.tune.sensitivity.run_morris`).  ``--drift F [--drift-repeats 3 --job
+  NAME]``: the job's drift table (its first camera's recommended configuration measured
+  at its start and end, :class:`bvhtune.tune.drift.DriftSessions`; issue 15).
 * ``bvhtune sensitivity sobol --traces traces.csv --morris samples.csv --cameras cams.csv
   --scene NAME --indices F --pairs F --top-sets F --surrogates F --ranking F
   [--hold-out K ...]``: Sobol indices on a random-forest surrogate of every measured sample
@@ -12,7 +14,7 @@
 * ``bvhtune sensitivity reduced --scene S.yaml --cameras cams.csv --ranking ranking.csv
   --k 2 --k 4 --camera K ... --out DIR``: Nelder–Mead over each objective's top-k
   parameters, the others at the recommended values (a timing job;
-  :func:`bvhtune.tune.reduced.run_reduced`).
+  :func:`bvhtune.tune.reduced.run_reduced`); ``--drift F`` as for ``morris``.
 * ``bvhtune sensitivity reduced-metrics --reduced TRACE... --traces traces.csv
   --recommended recommended.csv [--full-k] --reduced-traces F --reduced-recommended F
   --metrics F --summary F``: the reduced searches against the full ones.
@@ -68,6 +70,7 @@ def register(subparsers) -> None:
     p.add_argument("--cache", type=Path, default=None,
                    help="measurement cache directory (shared with the baselines)")
     p.add_argument("--writer", default="sensitivity", help="name of this run's cache segment")
+    add_drift_arguments(p)
     p.add_argument("--samples", required=True, type=Path, help="the Morris samples table to write")
     p.add_argument("--analysis", required=True, type=Path, help="the Morris analysis table to write")
     p.set_defaults(func=run_morris)
@@ -128,6 +131,7 @@ def register(subparsers) -> None:
                    help="render a new frame whenever a search repeats a configuration")
     p.add_argument("--cache", type=Path, default=None, help="measurement cache directory")
     p.add_argument("--writer", default="reduced", help="name of this run's cache segment")
+    add_drift_arguments(p)
     p.add_argument("--out", required=True, type=Path,
                    help="results directory (traces at OUT/reduced/<scene>/<objective>/k<KK>/)")
     p.add_argument("--traces", type=Path, default=None,
@@ -173,6 +177,37 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, nargs="+", type=Path,
                    help="figure file(s); the suffix chooses the format")
     p.set_defaults(func=run_plot)
+
+
+def add_drift_arguments(p, job: str | None = None) -> None:
+    """``--drift``, ``--drift-repeats`` and ``--job`` of a timing job (issue 15); ``job``:
+    the default name (None: the job's ``--writer``)."""
+    p.add_argument("--drift", type=Path, default=None,
+                   help="write the job's drift table here: the recommended configuration of "
+                        "its first camera measured at its start and end (bvhtune.tune.drift)")
+    p.add_argument("--drift-repeats", type=arguments.positive_int, default=3,
+                   help="repeats of each drift probe (default 3)")
+    p.add_argument("--job", default=job,
+                   help=f"the job's name in the drift table (default: "
+                        f"{job if job is not None else '--writer'})")
+
+
+def drift_sessions(args, objectives, camera_index, cameras=None):
+    """The :class:`~bvhtune.tune.drift.DriftSessions` of a timing job with ``--drift``,
+    else None.  ``cameras(scene_name)``: the scene's camera list (default: ``--cameras``'s);
+    ``camera_index`` as in DriftSessions."""
+    if args.drift is None:
+        return None
+    from bvhtune.tune.drift import DriftSessions
+
+    if cameras is None:
+        from bvhtune.scene.cameras import read_cameras
+
+        table = read_cameras(args.cameras)
+        cameras = lambda _scene: table  # noqa: E731
+    return DriftSessions(job=args.job or args.writer, cameras=cameras,
+                         camera_index=camera_index, objectives=objectives,
+                         repeats=args.drift_repeats)
 
 
 def _scene_options(p) -> None:
@@ -229,14 +264,19 @@ def run_morris(args: argparse.Namespace) -> int:
 
     settings = _settings(args)
     where = path_cameras(_path_length(args.cameras), args.position or POSITIONS)
+    selected = sorted(set(where.values()))
+    drift = drift_sessions(args, _objectives(args), selected[0])
     samples, analysis = morris(args.scene, args.cameras,
-                               cameras=sorted(set(where.values())),
+                               cameras=selected,
                                trajectories=_default(args.trajectories, "tune.sensitivity",
                                                      "DEFAULT_TRAJECTORIES"),
                                levels=_default(args.levels, "tune.sensitivity",
                                                "DEFAULT_LEVELS"),
                                seed=args.seed, objectives=_objectives(args), settings=settings,
-                               cache_dir=args.cache, writer=args.writer)
+                               cache_dir=args.cache, writer=args.writer,
+                               session_factory=drift)
+    if drift is not None:
+        drift.write(args.drift)
     write_table(samples, args.samples, "morris_samples")
     write_table(analysis, args.analysis, "morris_analysis")
     measured = int(samples.drop_duplicates(["camera", "trajectory", "point"])["measured"].sum())
@@ -345,7 +385,7 @@ def run_reduced_searches(args: argparse.Namespace) -> int:
     ranking = _read_ranking(args.ranking, name, objectives)
     if args.rbf_predictions is not None and args.traces is None:
         raise UserError("--rbf-predictions needs --traces (the RBF model's training samples)")
-    sessions = _OneSession()
+    sessions = drift_sessions(args, objectives, args.camera[0]) or _OneSession()
     written = run_reduced(args.scene, args.cameras, args.out, ranking, cameras=args.camera,
                           iterations=args.iterations, seed=args.seed, settings=settings,
                           cache_dir=args.cache, writer=args.writer,
@@ -355,6 +395,8 @@ def run_reduced_searches(args: argparse.Namespace) -> int:
         print(path)
     if args.rbf_predictions is not None:
         _reduced_rbf(args, name, ranking, settings, sessions)
+    if args.drift is not None:
+        sessions.write(args.drift)
     return 0
 
 

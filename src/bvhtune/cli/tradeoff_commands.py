@@ -20,6 +20,12 @@
 * ``bvhtune tradeoff plot {frontier,hybrid-run,model-size,repeats} --table SUMMARY.csv
   [--scenes ...] --out FIG.png FIG.pdf`` — the figures, from the summary tables only.
 
+The three studies that measure (hybrid-run, model-size, repeats) are timing jobs: with
+``--drift F [--drift-repeats 3 --job NAME]`` each writes its drift table, the recommended
+configuration of its first scene's first camera measured when it makes its first render
+session and after its last measurement (:class:`bvhtune.tune.drift.DriftSessions`; issue
+15).  A study that replays everything from the cache renders nothing: its table is empty.
+
 See :mod:`bvhtune.evaluate.tradeoff` for the definitions.
 """
 
@@ -36,7 +42,7 @@ from bvhtune.cli.evaluate_commands import (_load_traces, _tables, _traces_text, 
 from bvhtune.cli.main import UserError
 from bvhtune.contracts import artifact
 from bvhtune.cli import arguments
-
+from bvhtune.cli.sensitivity_commands import add_drift_arguments, drift_sessions
 
 
 def _file(name: str) -> str:
@@ -124,6 +130,7 @@ def register(subparsers) -> None:
     h.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the runs")
     arguments.add_rbf_arguments(h)
     h.add_argument("--out", required=True, type=Path, help="output directory")
+    add_drift_arguments(h, "tradeoff_hybrid_run")
     h.set_defaults(func=run_hybrid)
 
     m = sub.add_parser("model-size", help="study 3: RBF feature counts and table sizes against "
@@ -141,6 +148,7 @@ def register(subparsers) -> None:
     arguments.add_ridge_argument(m)
     arguments.add_rbf_arguments(m)
     m.add_argument("--out", required=True, type=Path, help="output directory")
+    add_drift_arguments(m, "tradeoff_model_size")
     m.set_defaults(func=run_model_size_command)
 
     r = sub.add_parser("repeats", help="study 4: repeats per measurement against ranking "
@@ -159,6 +167,7 @@ def register(subparsers) -> None:
     r.add_argument("--seed", type=arguments.non_negative_int, default=0,
                    help="seed of the measuring order")
     r.add_argument("--out", required=True, type=Path, help="output directory")
+    add_drift_arguments(r, "tradeoff_repeats")
     r.set_defaults(func=run_repeats)
 
     p = sub.add_parser("plot", help="draw a study's figure from its summary table")
@@ -194,14 +203,33 @@ def _load(args):
     return traces, recommended, trace_settings(paths)
 
 
-def _cached_measure(args, settings):
+def _drift(args, settings, traces):
+    """The study's :class:`~bvhtune.tune.drift.DriftSessions` (``--drift``), else None: the
+    first session made (its scene's) probes camera 0, the start of that scene's path, for
+    the study's objectives (default: the traces')."""
+    if args.drift is None:
+        return None
+    from bvhtune.scene.cameras import read_cameras
+
+    paths = (scene_paths(args.cameras_path, sorted(settings))
+             if args.cameras_path is not None else {})
+    objectives = args.objectives or sorted(set(traces["objective"].astype(str)))
+    return drift_sessions(args, objectives, 0, cameras=lambda name: read_cameras(paths[name]))
+
+
+def _write_drift(args, drift) -> None:
+    if drift is not None:
+        drift.write(args.drift)
+
+
+def _cached_measure(args, settings, drift=None):
     from bvhtune.evaluate.measure import CachedRenderMeasure
 
     scenes = sorted(settings)
     return CachedRenderMeasure(scene_paths(args.scene_path, scenes),
                                scene_paths(args.cameras_path, scenes), settings,
                                arguments.default_cache(args),
-                               writer=args.writer)
+                               writer=args.writer, session_factory=drift)
 
 
 def _write_json(path: Path, document: dict) -> None:
@@ -273,7 +301,8 @@ def run_hybrid(args) -> int:
     from bvhtune.evaluate.tradeoff.hybrid_run import run_hybrid_paths, summarise_hybrid_run
 
     traces, recommended, settings = _load(args)
-    measure = _cached_measure(args, settings)
+    drift = _drift(args, settings, traces)
+    measure = _cached_measure(args, settings, drift)
     environment_before = _environment()
     try:
         result = run_hybrid_paths(traces, recommended, measure, objectives=args.objectives,
@@ -283,6 +312,7 @@ def run_hybrid(args) -> int:
                                   progress=_say)
     finally:
         measure.close()
+    _write_drift(args, drift)
     _write_json(args.out / _file(HYBRID_FILES[2]), {
         "traces": _traces_text(args.traces), "scenes": args.scenes, "objectives": args.objectives,
         "epsilons": sorted(set(args.epsilons) | {0.0}), "predictors": args.predictors,
@@ -302,7 +332,8 @@ def run_model_size_command(args) -> int:
 
     traces, recommended, settings = _load(args)
     splits = read_table(args.splits, "splits")
-    measure = _cached_measure(args, settings)
+    drift = _drift(args, settings, traces)
+    measure = _cached_measure(args, settings, drift)
     environment_before = _environment()
     try:
         result = run_model_size(traces, recommended, splits, measure,
@@ -312,6 +343,7 @@ def run_model_size_command(args) -> int:
                                 seed=args.seed, progress=_say)
     finally:
         measure.close()
+    _write_drift(args, drift)
     _write_json(args.out / _file(MODEL_SIZE_FILES[3]), {
         "traces": _traces_text(args.traces), "splits": str(args.splits), "features": args.features,
         "table_fractions": args.table_fractions, "seed": args.seed, "rbf": arguments.rbf_params(args),
@@ -328,15 +360,16 @@ def run_model_size_command(args) -> int:
 
 class _SessionMeasure:
     """measure(scene, camera, config, repeats) with one RenderSession per scene, created on
-    first use with the traces' settings (its constructor warms the JIT up, untimed)."""
+    first use with the traces' settings (its constructor warms the JIT up, untimed), by
+    ``session_factory(scene, settings)`` when given (the drift's)."""
 
-    def __init__(self, scene_paths, camera_paths, settings):
+    def __init__(self, scene_paths, camera_paths, settings, session_factory=None):
         self.scene_paths, self.camera_paths, self.settings = scene_paths, camera_paths, settings
+        self.session_factory = session_factory
         self._sessions = {}
 
     def __call__(self, scene_name, camera, config, repeats):
         if scene_name not in self._sessions:
-            from bvhtune.render.session import RenderSession
             from bvhtune.scene import load_scene, read_cameras
 
             for what, paths in (("scene file", self.scene_paths),
@@ -349,9 +382,8 @@ class _SessionMeasure:
             if scene.name != scene_name:
                 raise UserError(f"{self.scene_paths[scene_name]} holds scene {scene.name!r}, "
                                 f"but the traces are of scene {scene_name!r}")
-            session = RenderSession(scene, width=s.width, height=s.height,
-                                    max_bounces=s.max_bounces, seed=s.render_seed,
-                                    threads=s.threads)
+            session = (s.session(scene) if self.session_factory is None
+                       else self.session_factory(scene, s))
             self._sessions[scene_name] = (session, read_cameras(self.camera_paths[scene_name]))
         session, cameras = self._sessions[scene_name]
         if not 0 <= int(camera) < len(cameras):
@@ -370,14 +402,16 @@ def run_repeats(args) -> int:
 
     traces, _, settings = _load(args)
     scenes = sorted(settings)
+    drift = _drift(args, settings, traces)
     measure = _SessionMeasure(scene_paths(args.scene_path, scenes),
-                              scene_paths(args.cameras_path, scenes), settings)
+                              scene_paths(args.cameras_path, scenes), settings, drift)
     environment_before = _environment()
     raw, candidates = measure_repeats(traces, measure, scenes=args.scenes,
                                       cameras_per_scene=args.cameras_per_scene,
                                       objectives=args.objectives, top_k=args.top_k,
                                       repeats=args.repeats, trials=args.trials,
                                       seed=args.seed, progress=_say)
+    _write_drift(args, drift)
     environment_after = _environment()
     stability, retest = repeat_stability(raw, candidates, args.repeats)
     _write_json(args.out / _file(REPEATS_FILES[5]), {

@@ -16,6 +16,13 @@ runs on shared machines, so every timing job records its drift:
   ``render_cost`` the ratio is exactly 1 (a different ratio means the renderer is not
   deterministic, an error);
 * :class:`DriftMonitor` does both around a block (``with DriftMonitor(...) as d: ...``);
+* :class:`DriftSessions` is a session factory ``(scene, settings) -> session`` for the jobs
+  that make their render sessions on demand (the sensitivity study's Morris and reduced
+  searches, the trade-off studies): the first session it makes enters a
+  :class:`DriftMonitor` on that scene's first camera, :meth:`DriftSessions.finish` leaves
+  it, and :meth:`DriftSessions.write` writes the job's drift table (artifact ``drift``).  A
+  job that replays everything from the cache makes no session and measures no drift: its
+  table is empty (as a tune job's);
 * :func:`flag_drift` flags the jobs whose drift exceeds the confirmed spread: the relative
   spread (MAD or IQR over the median) of the recommended configuration's confirmed
   repeats on the same scene and camera (:mod:`bvhtune.evaluate.confirm`), else the median
@@ -35,8 +42,8 @@ from bvhtune import contracts
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 from bvhtune.tune.objectives import OBJECTIVES, objective_value
 
-__all__ = ["DRIFT_COLUMNS", "FLAG_COLUMNS", "DriftMonitor", "drift_probe", "drift_record",
-           "flag_drift"]
+__all__ = ["DRIFT_COLUMNS", "FLAG_COLUMNS", "DriftMonitor", "DriftSessions", "drift_objectives",
+           "drift_probe", "drift_record", "empty_drift", "flag_drift"]
 
 #: one row per job and objective
 DRIFT_COLUMNS = ("job", "scene", "camera", "objective", "repeats", "start_value",
@@ -127,6 +134,76 @@ class DriftMonitor:
             self.table = drift_record(self.start, self.end, job=self.job, scene=self.scene,
                                       camera=self.camera_index, objectives=self.objectives)
         return False
+
+
+def empty_drift() -> pd.DataFrame:
+    """A drift table without rows (a job that measured nothing)."""
+    return pd.DataFrame(columns=list(DRIFT_COLUMNS))
+
+
+def drift_objectives(objectives: Sequence[str]) -> tuple[str, ...]:
+    """The objectives a job's drift is reported for: its timed ones (the drift of the
+    deterministic twin ``render_cost`` is 1 by construction), or, in a profile that only
+    has deterministic ones (config/cost.yaml), those."""
+    from bvhtune.tune.objectives import DETERMINISTIC_OBJECTIVES
+
+    objectives = tuple(dict.fromkeys(objectives))
+    timed = tuple(o for o in objectives if o not in DETERMINISTIC_OBJECTIVES)
+    return timed or objectives
+
+
+class DriftSessions:
+    """A memoising session factory ``(scene, settings) -> session`` (one session per scene
+    name) that measures the drift of the job using it::
+
+        sessions = DriftSessions(job="reduced_car", cameras=read_cameras, camera_index=4)
+        run_reduced(..., session_factory=sessions)   # the first session starts the probe
+        sessions.write("results/drift/reduced_car.csv")  # the end probe, and the table
+
+    The first session made enters a :class:`DriftMonitor` on camera ``camera_index`` (an
+    int, or a function of the scene's name) of ``cameras(scene_name)`` (the scene's camera
+    list); the session's constructor has warmed the JIT up, so the start probe is the job's
+    first timed measurement.  ``make(scene, settings)`` makes a session (default
+    ``settings.session(scene)``).  ``objectives`` go through :func:`drift_objectives`;
+    ``repeats`` to :func:`drift_probe`; the frame is the settings'.
+    """
+
+    def __init__(self, *, job: str, cameras, camera_index=0,
+                 objectives: Sequence[str] = ("render_time", "total_time"), repeats: int = 3,
+                 make=None):
+        self.job, self.cameras, self.camera_index = str(job), cameras, camera_index
+        self.objectives = drift_objectives(objectives)
+        self.repeats, self.make = repeats, make
+        self.sessions: dict[str, Any] = {}
+        self.monitor: DriftMonitor | None = None
+
+    def __call__(self, scene, settings):
+        name = str(scene.name)
+        if name not in self.sessions:
+            session = settings.session(scene) if self.make is None else self.make(scene, settings)
+            self.sessions[name] = session
+            if self.monitor is None:
+                index = int(self.camera_index(name) if callable(self.camera_index)
+                            else self.camera_index)
+                self.monitor = DriftMonitor(session, self.cameras(name)[index], job=self.job,
+                                            scene=name, camera_index=index,
+                                            objectives=self.objectives, repeats=self.repeats,
+                                            frame=settings.frame).__enter__()
+        return self.sessions[name]
+
+    def finish(self) -> pd.DataFrame:
+        """The end probe (once) and the drift table (empty when no session was made)."""
+        if self.monitor is None:
+            return empty_drift()
+        if self.monitor.end is None:
+            self.monitor.__exit__(None, None, None)
+        return self.monitor.table
+
+    def write(self, path) -> pd.DataFrame:
+        """:meth:`finish`, and the table written to ``path`` (artifact ``drift``)."""
+        table = self.finish()
+        contracts.write_table(table, path, "drift")
+        return table
 
 
 def flag_drift(drift: pd.DataFrame, medians: pd.DataFrame, *, spread: str = "iqr",
