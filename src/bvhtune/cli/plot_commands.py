@@ -33,6 +33,29 @@ from pathlib import Path
 from bvhtune.cli import arguments
 
 
+_NO_OBJECTIVE = object()
+
+
+def _figure(figures, name: str, helptext: str, func, tables: dict[str, str], *,
+            intervals: bool = False, objective=_NO_OBJECTIVE, scenes: bool = False
+            ) -> argparse.ArgumentParser:
+    """The sub-command of one figure: its tables ({option: artifact}), --intervals,
+    --objective (its default; None: required), --scenes and --out; the caller adds the
+    figure's own options to the parser returned."""
+    p = figures.add_parser(name, help=helptext)
+    for option, table in tables.items():
+        _add_table(p, option, table)
+    if intervals:
+        _add_intervals(p)
+    if objective is not _NO_OBJECTIVE:
+        _objective(p, objective)
+    if scenes:
+        _add_scenes(p)
+    _add_out(p)
+    p.set_defaults(func=func)
+    return p
+
+
 def _add_out(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, nargs="+", type=Path,
                    help="figure file(s); the suffix chooses the format (png, pdf, svg)")
@@ -176,60 +199,40 @@ def register(subparsers) -> None:
                                               "cached tables (PNG/PDF)")
     figures = plot.add_subparsers(dest="figure", required=True)
 
-    p = figures.add_parser("traces", help="Fig. 2: one camera's tuning traces under both "
-                                          "objectives (§3.3, §5.1)")
-    _add_table(p, "--traces", "traces")
-    _add_table(p, "--recommended", "recommended_traces")
+    p = _figure(figures, "traces", "Fig. 2: one camera's tuning traces under both objectives "
+                "(§3.3, §5.1)", plot_traces, {"--traces": "traces",
+                                             "--recommended": "recommended_traces"})
     p.add_argument("--scene", required=True)
     p.add_argument("--camera", type=arguments.non_negative_int, default=0)
-    _add_out(p)
-    p.set_defaults(func=plot_traces)
 
-    p = figures.add_parser("converged", help="Fig. 4: converged vs. recommended "
-                                             "configuration per scene (§5.1)")
-    _add_table(p, "--converged", "converged_speedups")
+    p = _figure(figures, "converged", "Fig. 4: converged vs. recommended configuration per "
+                "scene (§5.1)", plot_converged, {"--converged": "converged_speedups"},
+                scenes=True)
     p.add_argument("--intervals", type=Path, default=None,
                    help="converged_intervals.csv: each median's 95%% bootstrap interval")
-    _add_scenes(p)
-    _add_out(p)
-    p.set_defaults(func=plot_converged)
 
-    p = figures.add_parser("example", help="Fig. 5: one validation camera's trace, the "
-                                           "predictions and the roofline (§5.2)")
-    _add_table(p, "--searches", "searches")
-    _add_table(p, "--metrics", "predictor_metrics")
+    p = _figure(figures, "example", "Fig. 5: one validation camera's trace, the predictions "
+                "and the roofline (§5.2)", plot_example,
+                {"--searches": "searches", "--metrics": "predictor_metrics"},
+                objective="render_time")
     p.add_argument("--scene", required=True)
-    _objective(p, "render_time")
     p.add_argument("--split", type=arguments.non_negative_int, default=0)
     p.add_argument("--camera", type=arguments.non_negative_int, default=None,
                    help="a validation camera of the split (default: the first)")
     p.add_argument("--shade", choices=("nearest", "rbf"), default="rbf",
                    help="predictor whose saved and missed areas are shaded (paper: RBF)")
-    _add_out(p)
-    p.set_defaults(func=plot_example)
 
-    for name, helptext, func in (
-        ("speedup", "Fig. 6 / Fig. 9: predictor speedups over the search per scene "
-                    "(§5.2.2, §5.2.3)", plot_speedup),
-        ("roofline", "Fig. 7 / Fig. 10: predictors against the roofline per scene and "
-                     "camera (§5.2.2, §5.2.3)", plot_roofline),
-    ):
-        p = figures.add_parser(name, help=helptext)
-        _add_table(p, "--metrics", "predictor_metrics")
-        _add_intervals(p)
-        _objective(p, None)
-        _add_scenes(p)
-        _add_out(p)
-        p.set_defaults(func=func)
-
-    p = figures.add_parser("break-even", help="Fig. 8: histogram of break-even iterations "
-                                              "with the excluded counts (§5.2.2)")
-    _add_table(p, "--metrics", "predictor_metrics")
-    _add_intervals(p)
-    _objective(p, "render_time")
+    metrics = {"--metrics": "predictor_metrics"}
+    _figure(figures, "speedup", "Fig. 6 / Fig. 9: predictor speedups over the search per "
+            "scene (§5.2.2, §5.2.3)", plot_speedup, metrics, intervals=True, objective=None,
+            scenes=True)
+    _figure(figures, "roofline", "Fig. 7 / Fig. 10: predictors against the roofline per scene "
+            "and camera (§5.2.2, §5.2.3)", plot_roofline, metrics, intervals=True,
+            objective=None, scenes=True)
+    p = _figure(figures, "break-even", "Fig. 8: histogram of break-even iterations with the "
+                "excluded counts (§5.2.2)", plot_break_even, metrics, intervals=True,
+                objective="render_time")
     p.add_argument("--bins", type=arguments.positive_int, default=20)
-    _add_out(p)
-    p.set_defaults(func=plot_break_even)
 
     p = figures.add_parser("previews", help="every scene's preview render on one page")
     p.add_argument("--images", required=True, nargs="+", type=Path, help="preview PNGs")
@@ -245,29 +248,25 @@ def register(subparsers) -> None:
                    help="directory of the `bvhtune metrics` tables")
     p.add_argument("--evaluation", required=True, type=Path,
                    help="evaluation.json of `bvhtune evaluate`")
-    p.add_argument("--scene-info", nargs="+", type=Path, default=None,
-                   help="`bvhtune scene-info --json` output per scene")
-    p.add_argument("--config", type=Path, default=None,
-                   help="the configuration the run used (YAML), quoted in the summary")
-    p.add_argument("--estimate", type=Path, default=None,
-                   help="the run-time estimate (bvhtune estimate), to compare with")
-    p.add_argument("--benchmarks", nargs="+", type=Path, default=None,
-                   help="Snakemake benchmark files (TSV) of the measuring jobs")
-    p.add_argument("--normalisations", nargs="+", type=Path, default=None,
-                   help="directories of the evaluation under the other camera normalisations "
-                        "(each with evaluation/evaluation.json and metrics/summary.csv)")
-    p.add_argument("--drift", nargs="+", type=Path, default=None,
-                   help="the timing jobs' drift (confirm/drift.csv, flagged; or the jobs' own "
-                        "drift tables)")
-    p.add_argument("--confirm-meta", nargs="+", type=Path, default=None,
-                   help="the confirmation jobs' confirm.json (measurements, seconds, R)")
-    p.add_argument("--confirm-trade", type=Path, default=None,
-                   help="`tradeoff confirm-repeats`' table (cost and width per R)")
-    p.add_argument("--frame-size", type=Path, default=None,
-                   help="`tradeoff frame-size`' agreement table")
-    p.add_argument("--sensitivity", nargs="+", type=Path, default=None,
-                   help="the sensitivity study's top_sets.csv and surrogates.csv per scene "
-                        "and reduced_summary.csv (issue 18)")
+    # the optional inputs: (option, several files?, help)
+    for option, several, helptext in (
+        ("--scene-info", True, "`bvhtune scene-info --json` output per scene"),
+        ("--config", False, "the configuration the run used (YAML), quoted in the summary"),
+        ("--estimate", False, "the run-time estimate (bvhtune estimate), to compare with"),
+        ("--benchmarks", True, "Snakemake benchmark files (TSV) of the measuring jobs"),
+        ("--normalisations", True, "directories of the evaluation under the other camera "
+         "normalisations (each with evaluation/evaluation.json and metrics/summary.csv)"),
+        ("--drift", True, "the timing jobs' drift (confirm/drift.csv, flagged; or the jobs' "
+         "own drift tables)"),
+        ("--confirm-meta", True, "the confirmation jobs' confirm.json (measurements, seconds, "
+         "R)"),
+        ("--confirm-trade", False, "`tradeoff confirm-repeats`' table (cost and width per R)"),
+        ("--frame-size", False, "`tradeoff frame-size`' agreement table"),
+        ("--sensitivity", True, "the sensitivity study's top_sets.csv and surrogates.csv per "
+         "scene and reduced_summary.csv (issue 18)"),
+    ):
+        p.add_argument(option, nargs="+" if several else None, type=Path, default=None,
+                       help=helptext)
     p.add_argument("--out", required=True, type=Path, help="markdown file to write")
     p.set_defaults(func=summary)
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -113,7 +112,9 @@ def run_tune(args: argparse.Namespace) -> int:
     if drift is not None:
         drift.write()
     if args.json:
-        json.dump(_finite(result), sys.stdout, indent=1)
+        from bvhtune.tune.store import _json_safe  # NaN/inf -> None: standard JSON
+
+        json.dump(_json_safe(result), sys.stdout, indent=1)
         sys.stdout.write("\n")
         return 0
     print(f"scene {result['scene']}: {len(result['cameras'])} searches of "
@@ -203,14 +204,3 @@ def run_collect(args: argparse.Namespace) -> int:
 
 def _fmt(value) -> str:
     return "-" if value is None else f"{value:.6g}"
-
-
-def _finite(value):
-    """NaN/inf -> None so that the printed JSON is standard."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
-    return value
