@@ -331,6 +331,8 @@ def write_table(table, file: str | os.PathLike, name: str | None = None) -> Path
 # -- the registry -------------------------------------------------------------------------
 _MEASURED = ("feasible:bool", "build_s:float", "render_s:float", "node_visits:int",
              "triangle_tests:int", "rays:int")
+#: the same, where an infeasible row leaves the counters empty (any: not type-checked)
+_MEASURED_ANY = (*_MEASURED[:3], "node_visits:any", "triangle_tests:any", "rays:any")
 #: what one measurement holds (one build + one frame, §5.2.1), in every table that has one
 MEASUREMENT_COLUMNS = tuple(spec.partition(":")[0] for spec in _MEASURED)
 #: columns that are wall-clock by definition (seconds measured, not computed): every
@@ -346,13 +348,11 @@ _TRACE = ("scene:str", "camera:int", "objective:str", "iteration:int", "@paramet
           *_MEASURED, "value:float", "best_value:float", "@indicators", "@states")
 
 _CONFIRM_RAW = ("scene:str", "camera:int", "config_key:str", "round:int", "order:int",
-                "feasible:bool", "build_s:float", "render_s:float", "node_visits:any",
-                "triangle_tests:any", "rays:any", "error:any")
+                *_MEASURED_ANY, "error:any")
 _CONFIRM_MEDIANS = ("scene:str", "camera:int", "objective:str", "label:str", "split:int",
                     "config_key:str", "feasible:bool", "repeats:int", "confirmed_value:float",
                     "confirmed_mad:float", "confirmed_iqr:float", "confirmed_min:float",
-                    "confirmed_max:float", "build_s:float", "render_s:float",
-                    "node_visits:any", "triangle_tests:any", "rays:any", "shared_by:int")
+                    "confirmed_max:float", *_MEASURED_ANY[1:], "shared_by:int")
 _DRIFT = ("job:str", "scene:str", "camera:int", "objective:str", "repeats:int",
           "start_value:float", "end_value:float", "ratio:float", "elapsed_s:float")
 _INTERVAL = ("objective:str", "predictor:any", "scene:str", "statistic:str", "values:str",
@@ -590,14 +590,16 @@ for _name, _path, _stage, _kind, _doc in (
 del _item, _name, _path, _stage, _kind, _doc
 
 # which parameters matter (issue 18; docs/sensitivity.md)
-_PARAMETER = ("scene:str", "objective:str", "position:str", "camera:any", "parameter:str")
+_POSITION = ("scene:str", "objective:str", "position:str", "camera:any")
+_PARAMETER = (*_POSITION, "parameter:str")
+#: a surrogate's fit: held-out R² and whether it passes the bar
+_FIT = ("r2:float", "reliable:bool")
 for _item in (
     Artifact("morris_samples", "sensitivity/{scene}/morris_samples.csv", "sensitivity",
              title="Morris sample",
              columns=("scene:str", "camera:int", "objective:str", "trajectory:int",
-                      "point:int", "@parameters", "feasible:bool", "build_s:float",
-                      "render_s:float", "node_visits:any", "triangle_tests:any", "rays:any",
-                      "measured:bool", "imputed:bool", "value:float"),
+                      "point:int", "@parameters", *_MEASURED_ANY, "measured:bool",
+                      "imputed:bool", "value:float"),
              key=("scene", "camera", "objective", "trajectory", "point"),
              doc="every Morris point measured at the start, middle and end cameras"),
     Artifact("morris_analysis", "sensitivity/{scene}/morris_analysis.csv", "sensitivity",
@@ -610,32 +612,29 @@ for _item in (
     Artifact("sobol_indices", "sensitivity/{scene}/sobol_indices.csv", "sensitivity_sobol",
              title="Sobol index",
              columns=(*_PARAMETER, "S1:float", "S1_conf:float", "ST:float", "ST_conf:float",
-                      "r2:float", "reliable:bool", "n_samples:int", "target:str"),
+                      *_FIT, "n_samples:int", "target:str"),
              key=("scene", "objective", "position", "parameter"),
              doc="first- and total-order indices on the surrogate, per position and the path"),
     Artifact("sobol_pairs", "sensitivity/{scene}/sobol_pairs.csv", "sensitivity_sobol",
              title="Sobol pair",
-             columns=("scene:str", "objective:str", "position:str", "camera:any",
-                      "parameter_1:str", "parameter_2:str", "S2:float", "S2_conf:float",
-                      "significant:bool", "r2:float", "reliable:bool"),
+             columns=(*_POSITION, "parameter_1:str", "parameter_2:str", "S2:float",
+                      "S2_conf:float", "significant:bool", *_FIT),
              key=("scene", "objective", "position", "parameter_1", "parameter_2"),
              doc="second-order indices of every pair on the surrogate"),
     Artifact("top_sets", "sensitivity/{scene}/top_sets.csv", "sensitivity_sobol",
              title="top set",
-             columns=("scene:str", "objective:str", "position:str", "camera:any",
-                      "parameters:any", "size:int", "share:float", "r2:float",
-                      "reliable:bool"),
+             columns=(*_POSITION, "parameters:any", "size:int", "share:float", *_FIT),
              key=("scene", "objective", "position"),
              doc="the parameters carrying 90% of the total-order variance"),
     Artifact("surrogates", "sensitivity/{scene}/surrogates.csv", "sensitivity_sobol",
              title="surrogate",
              columns=("scene:str", "objective:str", "n_samples:int", "n_cameras:int",
-                      "n_infeasible:int", "r2:float", "reliable:bool", "target:str"),
+                      "n_infeasible:int", *_FIT, "target:str"),
              key=("scene", "objective"), doc="the random forests and their held-out R²"),
     Artifact("ranking", "sensitivity/{scene}/ranking.csv", "sensitivity_sobol",
              title="ranking",
              columns=("scene:str", "objective:str", "rank:int", "parameter:str", "ST:float",
-                      "r2:float", "reliable:bool", "held_out:str", "target:str"),
+                      *_FIT, "held_out:str", "target:str"),
              key=("scene", "objective", "rank"),
              doc="the reduced searches' ranking: path ST without the searched cameras"),
     Artifact("reduced_trace", "reduced/{scene}/{objective}/k{k}/camera_{camera}.json",
@@ -644,9 +643,8 @@ for _item in (
     Artifact("reduced_rbf", "reduced/{scene}/rbf_predictions.csv", "reduced",
              title="reduced RBF prediction",
              columns=("scene:str", "camera:int", "objective:str", "k:int", "parameters:str",
-                      "predictor:str", "config_key:str", "@parameters", "feasible:bool",
-                      "build_s:float", "render_s:float", "node_visits:any",
-                      "triangle_tests:any", "rays:any", "value:float"),
+                      "predictor:str", "config_key:str", "@parameters", *_MEASURED_ANY,
+                      "value:float"),
              key=("scene", "camera", "objective", "k"),
              doc="the RBF model on each reduced action space, queried at the searched "
                  "cameras and measured (k = 11: unmasked)"),
@@ -682,7 +680,7 @@ for _item in (
              doc="the RBF on the reduced action spaces: fraction of the full roofline"),
 ):
     register(_item)
-del _item, _PARAMETER
+del _item, _POSITION, _PARAMETER, _FIT
 
 
 def stage_artifacts(stage: str, kind: str | None = None) -> list[Artifact]:
