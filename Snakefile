@@ -2,7 +2,9 @@
 #
 #   snakemake --cores 2                                   the default profile (scaled down)
 #   snakemake --cores 2 --configfile config/paper.yaml    the paper's protocol (§5.2.1)
-#   snakemake --cores 2 scene_sponza | fig4 | summary     one scene, one figure, ...
+#   snakemake --cores 2 results/sponza/results.txt        one scene (rule scene)
+#   snakemake --cores 2 fig4 | summary                    one figure, the summary, ...
+#   snakemake --cores 2 --forcerun tune                   every tune job (rule tune) again
 #   snakemake --report report.html                        the figures as an HTML report
 #
 # Data flows one way: scene -> cameras -> indicators -> traces -> models -> metrics ->

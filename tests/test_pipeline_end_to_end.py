@@ -66,14 +66,23 @@ class Workflow:
 
     def planned_jobs(self, *args: str) -> set[str]:
         """Rules a dry run would execute (empty when nothing is to be done)."""
+        return {rule for rule, _ in self.planned(*args)}
+
+    def planned(self, *args: str) -> list[tuple[str, str]]:
+        """(rule, its wildcards as printed, "scene=car, chunk=0") of every job a dry run
+        would execute."""
         result = self.snakemake("-n", *args)
         assert result.returncode == 0, result.stdout + result.stderr
         text = result.stdout + result.stderr
         if "Nothing to be done" in text:
-            return set()
-        stats = text.split("Job stats:")[1].split("Reasons:")[0]
-        return {m.group(1) for m in re.finditer(r"^(\w+)\s+\d+$", stats, flags=re.M)
-                if m.group(1) != "total"}
+            return []
+        jobs = []
+        for block in re.split(r"\n(?=(?:local)?rule \w+:)", text):
+            m = re.match(r"(?:local)?rule (\w+):", block)
+            if m:
+                w = re.search(r"^\s*wildcards: (.*)$", block, flags=re.M)
+                jobs.append((m.group(1), w.group(1) if w else ""))
+        return jobs
 
 
 @pytest.fixture(scope="module")
@@ -283,18 +292,25 @@ def test_a_moved_project_is_up_to_date(workflow, tmp_path):
     assert moved.planned_jobs() == set()
 
 
-# what is deleted, jobs that must be planned, jobs that must not be
+# what is deleted, jobs that must be planned, jobs that must not be: a rule's name, or
+# "rule wildcards" for one job of it ("tune scene=car, chunk=0")
+TUNE_SPONZA, TUNE_CAR = "tune scene=sponza, chunk=0", "tune scene=car, chunk=0"
 DELETIONS = {
-    "cache and traces": (["cache", "traces"], {"tune_sponza_0", "tune_car_0", "collect_traces",
-                                               "evaluate", "metrics", "fig4", "summary"},
-                         {"cameras", "indicators"}),
+    "cache and traces": (["cache", "traces"], {"trace", "collect_traces", "evaluate", "metrics",
+                                               "fig4", "summary"},
+                         {"cameras", "indicators", "tune"}),
+    "cache and tune jobs": (["cache", "tune"], {TUNE_SPONZA, TUNE_CAR, "trace",
+                                                "collect_traces", "evaluate", "summary"},
+                            {"cameras", "indicators"}),
     "one cameras.csv": (["sponza/cameras.csv"], {"cameras", "indicators", "preview", "probe",
-                                                  "tune_sponza_0", "evaluate", "summary"},
-                        {"tune_car_0", "scene_info"}),
+                                                  TUNE_SPONZA, "evaluate", "summary"},
+                        {TUNE_CAR, "scene_info"}),
     "evaluation": (["evaluation"], {"evaluate", "metrics", "fig4", "fig5", "tradeoff_frontier",
-                                    "summary"}, {"collect_traces", "tune_car_0"}),
+                                    "summary"}, {"collect_traces", "tune"}),
+    # the tune job's own copy (its chunk directory) is published again: nothing is searched
     "one trace": (["traces/car/total_time/camera_0003.json"],
-                  {"tune_car_0", "collect_traces", "evaluate", "summary"}, {"tune_sponza_0"}),
+                  {"trace scene=car, objective=total_time, camera=0003", "collect_traces",
+                   "evaluate", "summary"}, {"tune"}),
     "a trade-off table": (["tradeoffs/repeats_summary.csv"],
                           {"tradeoff_repeats", "fig_tradeoff"}, {"evaluate"}),
 }
@@ -310,9 +326,21 @@ def test_a_deleted_intermediate_is_rebuilt_with_what_depends_on_it(workflow, tmp
         path = copy.results / relative
         assert path.exists(), path
         shutil.rmtree(path) if path.is_dir() else path.unlink()
-    jobs = copy.planned_jobs()
-    assert planned <= jobs, planned - jobs
-    assert not untouched & jobs, untouched & jobs
+    jobs = copy.planned()
+    names = {rule for rule, _ in jobs} | {f"{rule} {w}" for rule, w in jobs}
+    assert planned <= names, planned - names
+    assert not untouched & names, untouched & names
+
+
+def test_one_forcerun_reruns_every_tune_job(workflow):
+    """Issue 13: the tune jobs are one rule, so `--forcerun tune` names them all; every
+    trace file is published again, the scenes' own stages are not rerun."""
+    jobs = workflow.planned("--forcerun", "tune")
+    tune = sorted(w for rule, w in jobs if rule == "tune")
+    assert tune == sorted(f"scene={s}, chunk=0" for s in workflow.config["scenes"]), tune
+    names = {rule for rule, _ in jobs}
+    assert {"trace", "collect_traces", "evaluate", "summary"} <= names
+    assert not {"cameras", "indicators", "scene_info", "preview", "probe"} & names
 
 
 def test_results_are_readable_as_the_umask_allows(workflow):

@@ -102,15 +102,27 @@ def test_an_unknown_scene_is_named(tmp_path):
     assert "no_such_scene" in result.stderr + result.stdout
 
 
+def _wildcards(text: str, rule: str) -> list[dict[str, str]]:
+    """The wildcards of every job of ``rule`` in a dry run's output."""
+    found = []
+    for name, block in _job_blocks(text):
+        m = re.search(r"^\s*wildcards: (.*)$", block, flags=re.M)
+        if name == rule and m:
+            found.append(dict(item.split("=", 1) for item in m.group(1).split(", ")))
+    return found
+
+
 def test_full_dag_of_the_test_profile(tmp_path):
-    """Every stage is in the default target, each scene's baseline in its own chunk jobs."""
+    """Every stage is in the default target, each scene's baseline in its own chunk jobs
+    (one rule `tune`, wildcards scene and chunk), each trace file published by `trace`."""
     config = yaml.safe_load((REPO / "config" / "test.yaml").read_text())
     jobs = dry_run(tmp_path)
     n_scenes = len(config["scenes"])
-    for rule in ("cameras", "indicators", "scene_info", "preview", "probe"):
+    for rule in ("cameras", "indicators", "scene_info", "preview", "probe", "tune", "scene"):
         assert jobs[rule] == n_scenes, rule
-    for scene in config["scenes"]:
-        assert jobs[f"tune_{scene}_0"] == 1
+    assert sorted((w["scene"], w["chunk"]) for w in _wildcards(jobs["_text"], "tune")) \
+        == sorted((scene, "0") for scene in config["scenes"])
+    assert jobs["trace"] == n_scenes * config["cameras"] * len(config["search"]["objectives"])
     for rule in ("runtime_estimate", "collect_traces", "evaluate", "metrics", "fig2", "fig4",
                  "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "previews",
                  "resolved_config", "summary", "all"):
@@ -120,8 +132,9 @@ def test_full_dag_of_the_test_profile(tmp_path):
 def test_paper_profile_chunks_the_baselines(tmp_path):
     """100 cameras in jobs of 10: ten tune jobs per scene, and the probe before them."""
     jobs = dry_run(tmp_path, profile="paper")
-    tune = {k: v for k, v in jobs.items() if k.startswith("tune_")}
-    assert len(tune) == 7 * 10 and set(tune.values()) == {1}
+    assert jobs["tune"] == 7 * 10 and jobs["trace"] == 7 * 100 * 2
+    chunks = {(w["scene"], w["chunk"]) for w in _wildcards(jobs["_text"], "tune")}
+    assert len(chunks) == 7 * 10 and {c for _, c in chunks} == {str(c) for c in range(10)}
     assert jobs["probe"] == 7 and jobs["runtime_estimate"] == 1
 
 
@@ -144,8 +157,8 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
     for rule, block in _job_blocks(jobs["_text"]):
         timing = (rule in ("probe", "evaluate", "tradeoff_hybrid_run", "tradeoff_model_size",
                           "tradeoff_repeats", "confirm", "confirm_trade",
-                          "confirm_frame_size", "sensitivity_morris", "reduced")
-                 or rule.startswith(("tune_", "evaluate_")))
+                          "confirm_frame_size", "sensitivity_morris", "reduced", "tune")
+                 or rule.startswith("evaluate_"))
         if timing:
             assert "threads: 2" in block, block
             assert re.search(r"resources:.*timing=1", block), block
@@ -154,9 +167,8 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
             assert "timing=" not in block, block
         if rule == "preview":
             assert "threads: 2" in block, block
-    assert {"evaluate", "probe", "tradeoff_hybrid_run", "tradeoff_repeats", "confirm",
+    assert {"evaluate", "probe", "tune", "tradeoff_hybrid_run", "tradeoff_repeats", "confirm",
             "confirm_trade", "confirm_frame_size"} <= seen
-    assert any(r.startswith("tune_") for r in seen)
     # the evaluation under the other camera normalisations renders too
     assert "evaluate_normalisation" in seen
     assert "timing=1" in snakemake("-n", "--cores", "2", "--configfile",
@@ -164,9 +176,10 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
 
 
 def test_per_scene_target_makes_only_that_scene(tmp_path):
-    jobs = dry_run(tmp_path, "scene_car")
-    assert jobs["tune_car_0"] == 1
-    assert not any(k.startswith("tune_") and k != "tune_car_0" for k in jobs)
+    """`snakemake <results>/car/results.txt`: the scene's own results (rule scene)."""
+    jobs = dry_run(tmp_path, "results/test/car/results.txt")
+    assert jobs["tune"] == 1 and jobs["scene"] == 1 and jobs["trace"] == 5 * 2
+    assert _wildcards(jobs["_text"], "tune") == [{"scene": "car", "chunk": "0"}]
     for rule in ("cameras", "indicators", "scene_info", "preview"):
         assert jobs[rule] == 1, rule
     for rule in ("evaluate", "metrics", "summary", "probe"):
@@ -185,7 +198,7 @@ def test_default_profile_runs_from_a_different_working_directory(tmp_path):
     """The default configfile is found beside the Snakefile (e.g. with --directory)."""
     result = snakemake("-n", "--cores", "2", cwd=tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "tune_sponza_0" in result.stdout
+    assert "wildcards: scene=sponza, chunk=0" in result.stdout
     assert not (tmp_path / "results").exists()  # a dry run writes nothing
 
 

@@ -377,6 +377,9 @@ for _item in (
     Artifact("preview_info", "{scene}/preview.json", "preview", kind="json",
              doc="the preview's render statistics"),
     # tune stage
+    Artifact("tune_chunk", "tune/{scene}/chunk_{chunk}", "tune", kind="directory",
+             doc="one tune job's `--out`: the trace files of its chunk of cameras (below it "
+                 "as `trace`'s path); the rule `trace` publishes each to `traces/`"),
     Artifact("trace", "traces/{scene}/{objective}/camera_{camera}.json", "tune", kind="trace",
              doc="one search (one camera, one objective); `{camera}` is 4 digits"),
     Artifact("probe_trace", "probe/traces/{scene}/{objective}/camera_0000.json", "tune",
@@ -577,8 +580,11 @@ for _item in (
              doc="the repeats study's parameters"),
 ):
     register(_item)
-# figures and the summary: (name, path, stage, kind, doc)
+# the per-scene target, figures and the summary: (name, path, stage, kind, doc)
 for _name, _path, _stage, _kind, _doc in (
+    ("scene_results", "{scene}/results.txt", "scene", "text",
+     "the per-scene target (`snakemake <results>/<scene>/results.txt`): every file the "
+     "scene has on its own, one a line"),
     ("figure", "figures/{figure}.{ext}", "figures", "figure",
      "a figure (PNG and PDF): fig2, fig4-fig10, previews, tradeoff_<study>"),
     ("summary_md", "summary.md", "summary", "text",

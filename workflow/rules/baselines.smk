@@ -73,47 +73,68 @@ rule runtime_estimate:
         " --profile {params.profile} --out {output} 2> {log}"
 
 
-# One job per scene and chunk of cameras, with its trace files as explicit outputs.
-for _scene in SCENES:
-    for _chunk, _cameras in enumerate(camera_chunks()):
+# One tune job per scene and chunk of search.cameras_per_job cameras (wildcard {chunk}):
+# the job start, the scene load, the render session's JIT warm-up and the drift probes are
+# paid once per chunk, not per camera.  Snakemake needs every wildcard in every output, and
+# a trace file has {camera}, not {chunk}: so the job's output is its chunk directory (its
+# --out, the trace files below it) and the rule `trace` publishes each trace file to
+# traces/, where every later stage reads it.  The measurement cache stays undeclared
+# (common.smk): a rerun job, whose chunk directory Snakemake deletes first, replays every
+# camera it had finished from the cache.
+wildcard_constraints:
+    chunk=one_of(CHUNKS),
+    objective=one_of(OBJECTIVES),
+    camera=one_of(RESULT_WILDCARDS["camera"]),
 
-        rule:
-            name:
-                f"tune_{_scene}_{_chunk}"
-            input:
-                scene=scene_file(_scene),
-                cameras=cameras_csv(_scene),
-                code=stage_code("tune"),
-            output:
-                [trace_file(_scene, o, k) for o in OBJECTIVES for k in _cameras],
-                drift=drift_file(f"tune_{_scene}_{_chunk}"),
-            log:
-                f"{RESULTS}/logs/{_scene}/tune_{_chunk}.log",
-            benchmark:
-                f"{RESULTS}/benchmarks/tune_{_scene}_{_chunk}.tsv"
-            conda:
-                CONDA_ENV
-            threads: timing_threads()
-            resources:
-                **TIMING_RESOURCES,
-                timing=1,
-            params:
-                out=tune_out_dir,
-                cache=CACHE,
-                cameras=" ".join(f"--camera {k}" for k in _cameras),
-                objectives=objective_arguments(),
-                iterations=SEARCH["iterations"],
-                seed=SEARCH["seed"],
-                measurement=measurement_arguments(_scene),
-                remeasure=remeasure_argument(),
-                writer=f"tune-{_scene}-{_chunk}",
-                drift_repeats=CONFIRM["drift_repeats"],
-            shell:
-                "bvhtune tune --scene {input.scene} --cameras {input.cameras}"
-                " {params.cameras} {params.objectives} --iterations {params.iterations}"
-                " --seed {params.seed} {params.measurement} {params.remeasure} --out {params.out}"
-                " --cache {params.cache} --writer {params.writer}"
-                " --drift {output.drift} --drift-repeats {params.drift_repeats} > {log} 2>&1"
+
+rule tune:
+    """The searches of one scene's chunk of cameras, both objectives (timing job)."""
+    input:
+        scene=scene_input,
+        cameras=artifact_path("cameras"),
+        code=stage_code("tune"),
+    output:
+        chunk=directory(artifact_path("tune_chunk")),
+        drift=drift_file(tune_job("{scene}", "{chunk}")),
+    log:
+        f"{RESULTS}/logs/{{scene}}/tune_{{chunk}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{tune_job('{scene}', '{chunk}')}.tsv"
+    conda:
+        CONDA_ENV
+    threads: timing_threads()
+    resources:
+        **TIMING_RESOURCES,
+        timing=1,
+    params:
+        cache=CACHE,
+        cameras=chunk_cameras,
+        objectives=objective_arguments(),
+        iterations=SEARCH["iterations"],
+        seed=SEARCH["seed"],
+        measurement=scene_measurement_arguments,
+        remeasure=remeasure_argument(),
+        drift_repeats=CONFIRM["drift_repeats"],
+    shell:
+        "bvhtune tune --scene {input.scene} --cameras {input.cameras}"
+        " {params.cameras} {params.objectives} --iterations {params.iterations}"
+        " --seed {params.seed} {params.measurement} {params.remeasure}"
+        " --out {output.chunk} --cache {params.cache}"
+        " --writer tune-{wildcards.scene}-{wildcards.chunk}"
+        " --drift {output.drift} --drift-repeats {params.drift_repeats} > {log} 2>&1"
+
+
+rule trace:
+    """One search's trace file, published from the chunk directory of its tune job."""
+    input:
+        chunk=trace_chunk,
+    output:
+        artifact_path("trace"),
+    log:
+        f"{RESULTS}/logs/{{scene}}/trace_{{objective}}_{{camera}}.log",
+    localrule: True
+    run:
+        publish_trace(input.chunk, wildcards, output[0], log[0])
 
 
 rule collect_traces:

@@ -311,13 +311,43 @@ def camera_chunks():
     return [list(range(k, min(k + size, N_CAMERAS))) for k in range(0, N_CAMERAS, size)]
 
 
+CHUNKS = range(len(camera_chunks()))
+
+
+def camera_name(camera):
+    """The {camera} of a trace file: 4 digits."""
+    return f"{int(camera):04d}"
+
+
 def trace_file(scene, objective, camera, probe=False):
     """Path of a trace file (bvhtune.tune.baseline.trace_path)."""
     if probe:
         return artifact_path("probe_trace", scene=scene, objective=objective)
     return artifact_path(
-        "trace", scene=scene, objective=objective, camera=f"{camera:04d}"
+        "trace", scene=scene, objective=objective, camera=camera_name(camera)
     )
+
+
+def chunk_cameras(wildcards):
+    """The --camera options of a tune job: the cameras of its chunk."""
+    return " ".join(f"--camera {k}" for k in camera_chunks()[int(wildcards.chunk)])
+
+
+def trace_chunk(wildcards):
+    """The tune job (chunk directory) that searched a trace file's camera."""
+    chunk = int(wildcards.camera) // SEARCH["cameras_per_job"]
+    return artifact_path("tune_chunk", scene=wildcards.scene, chunk=chunk)
+
+
+def publish_trace(chunk, wildcards, target, log):
+    """Copy a trace file from its tune job's chunk directory (laid out as RESULTS) to
+    traces/: a fresh file, so it is newer than the chunk it comes from."""
+    import shutil
+
+    source = contracts.path("trace", chunk, **dict(wildcards.items()))
+    shutil.copyfile(source, target)
+    Path(log).parent.mkdir(parents=True, exist_ok=True)
+    Path(log).write_text(f"{source} -> {target}\n")
 
 
 def scene_traces(scene):
@@ -382,8 +412,9 @@ def all_figures():
     return [path for name in FIGURE_NAMES for path in figure(name)]
 
 
-def scene_targets(scene):
+def scene_targets(wildcards):
     """Everything one scene produces on its own (before the pooled evaluation)."""
+    scene = wildcards.scene
     return [
         cameras_csv(scene),
         indicators_csv(scene),
@@ -409,7 +440,13 @@ def one_of(values):
 
 
 #: the values of every wildcard of a rule's output, for every_result (rule files add theirs)
-RESULT_WILDCARDS = {"scene": SCENES, "reading": OTHER_NORMALISATIONS}
+RESULT_WILDCARDS = {
+    "scene": SCENES,
+    "reading": OTHER_NORMALISATIONS,
+    "chunk": list(CHUNKS),
+    "objective": OBJECTIVES,
+    "camera": [camera_name(k) for k in range(N_CAMERAS)],
+}
 
 
 def normalisation_dir(reading):
@@ -441,15 +478,20 @@ def every_result():
     return list(dict.fromkeys(files))
 
 
-def write_config(values, path, log):
-    """Write the configuration as YAML atomically (bvhtune.atomic, as every other result)."""
-    import json
-
-    plain = json.loads(json.dumps(values))  # Snakemake's config types -> plain YAML
-    text = yaml.safe_dump(plain, sort_keys=False)
+def write_text(text, path, log):
+    """Write a local rule's text result atomically (bvhtune.atomic, as every other result),
+    and say so in its log."""
     target = atomic.write_text_atomic(path, text)
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     Path(log).write_text(f"wrote {target} ({len(text)} bytes)\n")
+
+
+def write_config(values, path, log):
+    """Write the configuration as YAML."""
+    import json
+
+    plain = json.loads(json.dumps(values))  # Snakemake's config types -> plain YAML
+    write_text(yaml.safe_dump(plain, sort_keys=False), path, log)
 
 
 # -- confirmation (issue 15) --------------------------------------------------------------
@@ -459,13 +501,15 @@ INTERVALS = config["intervals"]
 CONFIRMING = CONFIRM["repeats"] > 0
 
 
+def tune_job(scene, chunk):
+    """The name of a tune job (one per scene and chunk of cameras): its drift
+    table and benchmark are named by it."""
+    return f"tune_{scene}_{chunk}"
+
+
 def tune_jobs():
-    """The names of the tune jobs (one per scene and chunk of cameras): their drift tables."""
-    return [
-        f"tune_{scene}_{chunk}"
-        for scene in SCENES
-        for chunk in range(len(camera_chunks()))
-    ]
+    """The names of the tune jobs: their drift tables."""
+    return [tune_job(scene, chunk) for scene in SCENES for chunk in CHUNKS]
 
 
 def drift_file(job):

@@ -25,11 +25,7 @@ rule summary:
         estimate=artifact_path("runtime_estimate"),
         benchmarks=[
             *expand(f"{RESULTS}/benchmarks/probe_{{scene}}.tsv", scene=SCENES),
-            *[
-                f"{RESULTS}/benchmarks/tune_{scene}_{chunk}.tsv"
-                for scene in SCENES
-                for chunk in range(len(camera_chunks()))
-            ],
+            *[f"{RESULTS}/benchmarks/{job}.tsv" for job in tune_jobs()],
             f"{RESULTS}/benchmarks/evaluate.tsv",
         ],
         normalisations=[

@@ -90,12 +90,17 @@ rule preview:
         " --json > {output.info} 2> {log}"
 
 
-# Per-scene targets: `snakemake scene_<name>` makes everything one scene has on its own
-# (cameras, indicators, scene summary, preview, both objectives' baselines).
-for _scene in SCENES:
-
-    rule:
-        name:
-            f"scene_{_scene}"
-        input:
-            scene_targets(_scene),
+# The per-scene target: `snakemake <results>/<scene>/results.txt` (results/sponza/results.txt
+# in the default profile) makes everything one scene has on its own (cameras, indicators,
+# scene summary, preview, both objectives' baselines) and lists it.
+rule scene:
+    """One scene's own results, listed (a target: nothing reads the list)."""
+    input:
+        scene_targets,
+    output:
+        artifact_path("scene_results"),
+    log:
+        f"{RESULTS}/logs/{{scene}}/results.log",
+    localrule: True
+    run:
+        write_text("".join(f"{path}\n" for path in input), output[0], log[0])
