@@ -10,7 +10,9 @@ the lane count a compile-time constant)::
     nodes["bounds"][node, k, lane]  k = lo_x, lo_y, lo_z, hi_x, hi_y, hi_z   (float32)
     nodes["refs"][node, lane]       the child reference: >= 0 an inner node, < 0 the leaf
                                     number -1 - ref (int32)
-    nodes["pad"]                    keeps every record a whole number of cache lines
+    nodes["code"][node, lane]       the reference the kernels follow: an inner node as in refs, a
+                                    leaf as -1 - (start << 6 | count) (start: its first block,
+                                    or for compact leaves its first prim_ref entry)
 
 The kernels read the references through ``node_refs``, an int32 view of the whole record
 array (``node_refs[node, REF_ROW, lane]``).  ``child_bounds`` (inner nodes, 6, width) and
@@ -38,13 +40,19 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-__all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of", "node_dtype", "pack_nodes", "NODE_ROWS",
-           "REF_ROW"]
+__all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of", "leaf_codes", "node_dtype", "pack_nodes",
+           "NODE_ROWS", "REF_ROW", "CODE_ROW", "LEAF_COUNT_BITS"]
 
 #: 32-bit words per lane of a node record: 6 bound planes, the child reference, padding
 NODE_ROWS = 8
 #: row of a node record holding the child references
 REF_ROW = 6
+#: row of a node record holding the references the kernels follow (``leaf_code``): an inner
+#: child as in REF_ROW, a leaf as ``-1 - (start << LEAF_COUNT_BITS | count)``, with start its
+#: first Triangle4 block (or, compact, its first prim_ref entry), so that the kernels read
+#: neither leaf_count nor leaf_block/leaf_offset (a dependent load per leaf)
+CODE_ROW = 7
+LEAF_COUNT_BITS = 6
 #: triangles per leaf block (Embree's Triangle4), and the rows of a block: v0, v1, v2
 #: (x, y, z each, float32), the triangle ids (int32), two rows of padding (192 bytes)
 BLOCK_LANES = 4
@@ -89,7 +97,7 @@ def node_dtype(width: int) -> np.dtype:
     """The record of one inner node (see the module docstring): NODE_ROWS x width words."""
     width = int(width)
     return np.dtype([("bounds", np.float32, (6, width)), ("refs", np.int32, (width,)),
-                     ("pad", np.int32, (width,))])
+                     ("code", np.int32, (width,))])
 
 
 def pack_nodes(child_bounds: np.ndarray, child_ref: np.ndarray) -> np.ndarray:
@@ -102,8 +110,28 @@ def pack_nodes(child_bounds: np.ndarray, child_ref: np.ndarray) -> np.ndarray:
     nodes = _aligned_empty((n,), node_dtype(width))
     nodes["bounds"] = child_bounds
     nodes["refs"] = np.where(np.isfinite(child_bounds[:, 0]), child_ref, 0)
-    nodes["pad"] = 0
+    nodes["code"] = nodes["refs"]
     return nodes
+
+
+def leaf_codes(leaf_start, leaf_count) -> np.ndarray:
+    """The kernels' reference of every leaf: ``-1 - (start << LEAF_COUNT_BITS | count)``."""
+    start = np.asarray(leaf_start, np.int64)
+    count = np.asarray(leaf_count, np.int64)
+    if len(count) and (count.max() >= 1 << LEAF_COUNT_BITS or
+                       start.max() >= 1 << (31 - LEAF_COUNT_BITS)):
+        raise ValueError(f"leaves too large or too many to encode: at most "
+                         f"{(1 << LEAF_COUNT_BITS) - 1} triangles and "
+                         f"{1 << (31 - LEAF_COUNT_BITS)} blocks")
+    return (-1 - ((start << LEAF_COUNT_BITS) | count)).astype(np.int32)
+
+
+def _encode_leaves(nodes, codes):
+    """Write the leaves' kernel references into the CODE_ROW of every record."""
+    refs = nodes["refs"]
+    leaf = refs < 0
+    code = nodes["code"]
+    code[leaf] = codes[-1 - refs[leaf]]
 
 
 @njit(cache=True)
@@ -180,6 +208,9 @@ class FlatBVH(_FlatBVHFields):
             blocks, leaf_block = pack_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles,
                                              bool(compact))
             block_prims = blocks.view(np.int32)
+            codes = leaf_codes(leaf_offset if compact else leaf_block, leaf_count)
+            _encode_leaves(nodes, codes)
+            _encode_leaves(root_node, codes)
         return super().__new__(cls, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref,
                                leaf_triangles, root_bounds, vertices, triangles, width, root,
                                robust, compact, nodes, node_refs, root_node, coord_bound, blocks,

@@ -19,7 +19,10 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   without touching the stack; two, push the far one and descend into the near one; more,
   push them and sort only the new entries by distance, then continue with the nearest;
 * node records are 64-byte aligned, bounds and child references together
-  (:mod:`bvhtune.bvh.flat`);
+  (:mod:`bvhtune.bvh.flat`); a leaf's reference in the record (row ``CODE_ROW``) holds its
+  first block (or prim_ref entry) and its triangle count, so that entering a leaf reads no
+  other array before the triangles (``leaf_count`` and ``leaf_block`` were a dependent,
+  mostly missing load per leaf: removing them gave +14–19% on the bunny, same-run A/B);
 * precomputed leaves (``compact=False``) are tested as structure-of-arrays blocks of four
   triangles (Embree's Triangle4, :func:`~bvhtune.bvh.flat.pack_blocks`), all four lanes at
   once in float64 vector code, branch-free, with the hit lanes as a bit mask (measured
@@ -28,6 +31,9 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   Both forms do the same float64 arithmetic in the same order (Möller–Trumbore, or the
   watertight test in robust mode), so they return the same hits: float64 because the hits
   must equal a float64 brute force (tests/naive.py) to 1e-12;
+* ``trace_closest`` computes the geometric normal from the hit's leaf block (the same
+  float32 vertices, so the same normal), which the test has just read, instead of gathering
+  the triangle's indices and vertices (two dependent cache misses per hit ray: +6–21%);
 * the kernels read the BVH through data pointers (``_view``), taken once per chunk of rays
   or image tile: numba takes a reference (two atomic operations) on every array it binds,
   which per ray cost about a third of the traversal time.
@@ -85,7 +91,8 @@ from numba import carray, njit, prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-from .flat import BLOCK_ID_ROW, BLOCK_LANES, BLOCK_ROWS, NODE_ROWS, REF_ROW, FlatBVH
+from .flat import (BLOCK_ID_ROW, BLOCK_LANES, BLOCK_ROWS, CODE_ROW, LEAF_COUNT_BITS, NODE_ROWS,
+                   FlatBVH)
 from .pointers import stack_buffer_float64, stack_buffer_int32
 
 __all__ = ["ray_closest_hit", "ray_any_hit", "bvh_view", "ray_closest_hit_view", "ray_any_hit_view",
@@ -102,6 +109,7 @@ _TINY = 1e-30
 #: FMA's single rounding (one unit), plus a unit of slack; see ``_ray_constants``
 _BOX_ERROR = 4.0 * 2.0**-24
 _NO_HIT = -1
+_LEAF_COUNT_MASK = (1 << LEAF_COUNT_BITS) - 1
 _FLT_MAX = np.float32(3.4028234663852886e38)
 #: counter slots of the masked kernels (0 and 1: node visits, triangle tests)
 COUNTER_ALPHA_TESTS = 2
@@ -163,7 +171,7 @@ def _node_width(record):
 
 @intrinsic
 def _child(typingctx, nodes, node, lane):
-    """Child reference ``lane`` of node record ``node`` (int32)."""
+    """Kernel reference ``lane`` of node record ``node`` (int32, row CODE_ROW)."""
     if not (isinstance(nodes, types.CPointer) and isinstance(nodes.dtype, types.Record)
             and isinstance(node, types.Integer) and isinstance(lane, types.Integer)):
         return None
@@ -177,7 +185,7 @@ def _child(typingctx, nodes, node, lane):
         at = builder.add(
             builder.mul(context.cast(builder, args[1], signature.args[1], types.int64),
                         ir.Constant(i64, NODE_ROWS * width)),
-            builder.add(ir.Constant(i64, REF_ROW * width),
+            builder.add(ir.Constant(i64, CODE_ROW * width),
                         context.cast(builder, args[2], signature.args[2], types.int64)))
         return builder.load(builder.gep(words, [at]))
 
@@ -624,7 +632,8 @@ def _view(bvh):
 
     Valid while ``bvh`` is alive (the caller holds it).
     """
-    return (_data_pointer(bvh.nodes), _data_pointer(bvh.root_node), bvh.root,
+    return (_data_pointer(bvh.nodes), _data_pointer(bvh.root_node),
+            _child(_data_pointer(bvh.root_node), 0, 0),
             bvh.coord_bound[0], bvh.coord_bound[1], bvh.coord_bound[2],
             _data_pointer(bvh.leaf_offset), _data_pointer(bvh.leaf_count),
             _data_pointer(bvh.prim_ref), _data_pointer(bvh.leaf_triangles),
@@ -647,6 +656,7 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     best_prim = _NO_HIT
     best_u = 0.0
     best_v = 0.0
+    best_at = np.int64(-1)  # the best hit's block * BLOCK_LANES + lane (-1: gathered, compact leaves)
     near32 = _float32_down(tmin)
     far32 = _float32_up(tmax)   # the query's end, then the closest hit so far, rounded up
     # lane entry distances, and the traversal stack, on the machine stack: no heap per ray
@@ -659,7 +669,7 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     lv = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
     if (_box_hits(root_node, 0, rows, ray, near32, far32, dist_p) & 1) == 0:
         counters[0] += 1
-        return np.inf, _NO_HIT, 0.0, 0.0
+        return np.inf, _NO_HIT, 0.0, 0.0, -1
     visits = 1  # the root box
     tests = 0
     node = root
@@ -719,12 +729,12 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 node = stack_ref[top]
                 continue
         else:
-            leaf = -1 - node
-            count = leaf_count[leaf]
+            code = -1 - node
+            count = code & _LEAF_COUNT_MASK
+            first = code >> LEAF_COUNT_BITS  # first block, or first prim_ref entry if compact
             tests += count
             if compact:
                 # index-only leaves: gather each triangle's vertices, one at a time
-                first = leaf_offset[leaf]
                 for r in range(first, first + count):
                     t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
                                          ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
@@ -737,7 +747,6 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                             far32 = _float32_up(best_t)
             else:
                 # precomputed leaves: blocks of four triangles, tested lane-parallel
-                first = leaf_block[leaf]
                 for block in range(first, first + (count + BLOCK_LANES - 1) // BLOCK_LANES):
                     if robust:
                         hits = _block_watertight(blocks, block, ox, oy, oz, kx, ky, kz, sx, sy,
@@ -757,6 +766,7 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                                                   counters):
                                     continue
                                 best_t, best_prim, best_u, best_v = t, prim, lu[lane], lv[lane]
+                                best_at = block * BLOCK_LANES + lane
                                 far32 = _float32_up(best_t)
         # pop the nearest entry that does not lie beyond the closest hit so far
         found = False
@@ -771,8 +781,8 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     counters[0] += visits
     counters[1] += tests
     if best_prim == _NO_HIT:
-        return np.inf, _NO_HIT, 0.0, 0.0
-    return best_t, best_prim, best_u, best_v
+        return np.inf, _NO_HIT, 0.0, 0.0, -1
+    return best_t, best_prim, best_u, best_v, best_at
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -819,10 +829,11 @@ def _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 node = _child(nodes, node, lane0)
                 continue
         else:
-            leaf = -1 - node
+            code = -1 - node
+            count = code & _LEAF_COUNT_MASK
+            first = code >> LEAF_COUNT_BITS
             if compact:
-                first = leaf_offset[leaf]
-                for r in range(first, first + leaf_count[leaf]):
+                for r in range(first, first + count):
                     tests += 1
                     t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
                                          ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
@@ -832,8 +843,6 @@ def _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                         hit = True
                         break
             else:
-                count = leaf_count[leaf]
-                first = leaf_block[leaf]
                 for block in range(first, first + (count + BLOCK_LANES - 1) // BLOCK_LANES):
                     if robust:
                         hits = _block_watertight(blocks, block, ox, oy, oz, kx, ky, kz, sx, sy,
@@ -879,7 +888,7 @@ def ray_closest_hit(bvh, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     ``view = bvh_view(bvh)`` once and call :func:`ray_closest_hit_view` per ray.
     """
     return _closest_hit(_view(bvh), None, ox, oy, oz, dx, dy, dz, tmin, tmax,
-                        _data_pointer(counters))
+                        _data_pointer(counters))[:4]
 
 
 @njit(cache=True, error_model="numpy")
@@ -905,7 +914,7 @@ def bvh_view(bvh):
 @njit(cache=True, error_model="numpy")
 def ray_closest_hit_view(view, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """:func:`ray_closest_hit` on a :func:`bvh_view`."""
-    return _closest_hit(view, None, ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))
+    return _closest_hit(view, None, ox, oy, oz, dx, dy, dz, tmin, tmax, _data_pointer(counters))[:4]
 
 
 @njit(cache=True, error_model="numpy")
@@ -914,7 +923,7 @@ def ray_closest_hit_masked_view(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax,
     :func:`alpha_view`, or None: then exactly the plain kernel).  With a mask, ``counters``
     needs four slots (see the module docstring)."""
     return _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax,
-                        _data_pointer(counters))
+                        _data_pointer(counters))[:4]
 
 
 @njit(cache=True, error_model="numpy")
@@ -941,8 +950,9 @@ def _closest_chunk(bvh, alpha, origins, directions, tmin, tmax, start, stop, t_o
     count = _data_pointer(counters)
     vs = bvh.vertices
     tris = bvh.triangles
+    blocks = bvh.blocks
     for i in range(start, stop):
-        t, prim, u, v = _closest_hit(
+        t, prim, u, v, at = _closest_hit(
             view, mask, origins[i, 0], origins[i, 1], origins[i, 2],
             directions[i, 0], directions[i, 1], directions[i, 2], tmin[i], tmax[i], count)
         t_out[i] = t
@@ -951,10 +961,21 @@ def _closest_chunk(bvh, alpha, origins, directions, tmin, tmax, start, stop, t_o
         uv_out[i, 1] = v
         ng_out[i, 0] = ng_out[i, 1] = ng_out[i, 2] = 0.0
         if prim >= 0:
-            # unit geometric normal cross(v1 - v0, v2 - v0)
-            a, b, c = tris[prim, 0], tris[prim, 1], tris[prim, 2]
-            e1x, e1y, e1z = vs[b, 0] - vs[a, 0], vs[b, 1] - vs[a, 1], vs[b, 2] - vs[a, 2]
-            e2x, e2y, e2z = vs[c, 0] - vs[a, 0], vs[c, 1] - vs[a, 1], vs[c, 2] - vs[a, 2]
+            # unit geometric normal cross(v1 - v0, v2 - v0), from the hit's leaf block (just
+            # read, so in cache) or, for compact leaves, the scene's arrays: the same float32
+            # vertices either way
+            if at >= 0:
+                blk, lane = at // BLOCK_LANES, at % BLOCK_LANES
+                e1x = blocks[blk, 3, lane] - blocks[blk, 0, lane]
+                e1y = blocks[blk, 4, lane] - blocks[blk, 1, lane]
+                e1z = blocks[blk, 5, lane] - blocks[blk, 2, lane]
+                e2x = blocks[blk, 6, lane] - blocks[blk, 0, lane]
+                e2y = blocks[blk, 7, lane] - blocks[blk, 1, lane]
+                e2z = blocks[blk, 8, lane] - blocks[blk, 2, lane]
+            else:
+                a, b, c = tris[prim, 0], tris[prim, 1], tris[prim, 2]
+                e1x, e1y, e1z = vs[b, 0] - vs[a, 0], vs[b, 1] - vs[a, 1], vs[b, 2] - vs[a, 2]
+                e2x, e2y, e2z = vs[c, 0] - vs[a, 0], vs[c, 1] - vs[a, 1], vs[c, 2] - vs[a, 2]
             nx = np.float64(e1y) * e2z - np.float64(e1z) * e2y
             ny = np.float64(e1z) * e2x - np.float64(e1x) * e2z
             nz = np.float64(e1x) * e2y - np.float64(e1y) * e2x
