@@ -11,7 +11,7 @@ import pytest
 from bvhtune.bvh.bench import bench_trace, compare_hits, incoherent_rays
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
-from bvhtune.bvh.flat import NODE_ROWS, REF_ROW, bvh_nbytes
+from bvhtune.bvh.flat import CODE_ROW, LEAF_COUNT_BITS, NODE_ROWS, REF_ROW, bvh_nbytes
 from bvhtune.bvh.traverse import trace_any, trace_closest
 
 from naive import brute_force_closest
@@ -51,6 +51,41 @@ def test_nodes_are_64_byte_records_holding_the_builders_tree():
         np.testing.assert_array_equal(bvh.node_refs[:, REF_ROW, :][lanes], bvh.child_ref[lanes])
         assert (bvh.node_refs[:, REF_ROW, :][~lanes] == 0).all()
         assert bvh_nbytes(bvh) >= bvh.nodes.nbytes + bvh.prim_ref.nbytes
+
+
+@pytest.mark.parametrize("compact", [False, True])
+def test_leaf_codes_hold_each_leafs_first_block_and_count(compact):
+    """The kernels follow row CODE_ROW: inner children as in REF_ROW, a leaf as
+    -1 - (start << LEAF_COUNT_BITS | count), start its first block (compact: prim_ref entry);
+    and the normal trace_closest takes from the hit's block is the scene's triangle's."""
+    vertices, triangles = room()
+    rng = np.random.default_rng(5)
+    for width in WIDTHS:
+        for cfg in ({}, {"maxLeafSize": 4}, {"sahBlockSize": 4, "minLeafSize": 4,
+                                             "maxLeafSize": 16}):
+            bvh = build_bvh(vertices, triangles,
+                            BuildConfig(branchingFactor=width, compact=compact, **cfg))
+            lanes = np.isfinite(bvh.child_bounds[:, 0, :])
+            refs = bvh.node_refs[:, REF_ROW, :]
+            codes = bvh.node_refs[:, CODE_ROW, :]
+            inner = lanes & (refs >= 0)
+            np.testing.assert_array_equal(codes[inner], refs[inner])
+            leaf = -1 - refs[lanes & (refs < 0)]
+            code = -1 - codes[lanes & (refs < 0)].astype(np.int64)
+            start = bvh.leaf_offset if compact else bvh.leaf_block
+            np.testing.assert_array_equal(code >> LEAF_COUNT_BITS, start[leaf])
+            np.testing.assert_array_equal(code & ((1 << LEAF_COUNT_BITS) - 1),
+                                          bvh.leaf_count[leaf])
+            origins = rng.uniform(-1.0, 7.0, (2000, 3))
+            directions = rng.normal(size=(2000, 3))
+            hits = trace_closest(bvh, origins, directions)
+            ok = hits["prim"] >= 0
+            v = vertices[triangles[hits["prim"][ok]]]  # float32, as the blocks hold them
+            ng = np.cross((v[:, 1] - v[:, 0]).astype(np.float64),
+                          (v[:, 2] - v[:, 0]).astype(np.float64))
+            ng = ng / np.linalg.norm(ng, axis=1, keepdims=True)
+            np.testing.assert_allclose(hits["Ng"][ok], ng, atol=1e-12)
+            assert ok.sum() > 500
 
 
 @pytest.mark.parametrize("width", WIDTHS)

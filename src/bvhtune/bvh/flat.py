@@ -104,13 +104,13 @@ def pack_nodes(child_bounds: np.ndarray, child_ref: np.ndarray) -> np.ndarray:
     """One 64-byte-aligned record per inner node: bounds in rows 0..5, refs in row 6.
 
     Padding lanes keep their +inf boxes and get reference 0 (never followed: no ray enters
-    a box at +inf).
+    a box at +inf).  The kernels' references (row CODE_ROW) are written by
+    ``_encode_leaves``, which needs the leaves' blocks: until then they are unset.
     """
     n, _, width = child_bounds.shape
     nodes = _aligned_empty((n,), node_dtype(width))
     nodes["bounds"] = child_bounds
     nodes["refs"] = np.where(np.isfinite(child_bounds[:, 0]), child_ref, 0)
-    nodes["code"] = nodes["refs"]
     return nodes
 
 
@@ -128,10 +128,16 @@ def leaf_codes(leaf_start, leaf_count) -> np.ndarray:
 
 def _encode_leaves(nodes, codes):
     """Write the leaves' kernel references into the CODE_ROW of every record."""
-    refs = nodes["refs"]
-    leaf = refs < 0
-    code = nodes["code"]
-    code[leaf] = codes[-1 - refs[leaf]]
+    width = nodes.dtype["refs"].shape[0]
+    _fill_codes(nodes.view(np.int32).reshape(len(nodes), NODE_ROWS, width), codes)
+
+
+@njit(cache=True)
+def _fill_codes(words, codes):
+    for node in range(words.shape[0]):
+        for lane in range(words.shape[2]):
+            ref = words[node, REF_ROW, lane]
+            words[node, CODE_ROW, lane] = codes[-1 - ref] if ref < 0 else ref
 
 
 @njit(cache=True)
