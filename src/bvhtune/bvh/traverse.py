@@ -22,7 +22,7 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   (:mod:`bvhtune.bvh.flat`); a leaf's reference in the record (row ``CODE_ROW``) holds its
   first block (or prim_ref entry) and its triangle count, so that entering a leaf reads no
   other array before the triangles (``leaf_count`` and ``leaf_block`` were a dependent,
-  mostly missing load per leaf: removing them gave +14–19% on the bunny, same-run A/B);
+  mostly missing load per leaf: removing them gave +13–16% on the bunny, same-run A/B);
 * precomputed leaves (``compact=False``) are tested as structure-of-arrays blocks of four
   triangles (Embree's Triangle4, :func:`~bvhtune.bvh.flat.pack_blocks`), all four lanes at
   once in float64 vector code, branch-free, with the hit lanes as a bit mask (measured
@@ -30,7 +30,10 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   (``compact=True``) gather and test one triangle at a time.
   Both forms do the same float64 arithmetic in the same order (Möller–Trumbore, or the
   watertight test in robust mode), so they return the same hits: float64 because the hits
-  must equal a float64 brute force (tests/naive.py) to 1e-12;
+  must equal a float64 brute force (tests/naive.py) to 1e-12.  A float32 Triangle4 test in
+  front of it, as a conservative filter with a rigorous error bound (hits bitwise the same),
+  measured no faster: the leaves are bound by memory latency, not arithmetic (docs/bvh.md,
+  docs/benchmarks/float32-filter-2026-12-20.patch);
 * ``trace_closest`` computes the geometric normal from the hit's leaf block (the same
   float32 vertices, so the same normal), which the test has just read, instead of gathering
   the triangle's indices and vertices (two dependent cache misses per hit ray: +6–21%);
