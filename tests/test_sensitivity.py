@@ -239,6 +239,18 @@ def test_scene_sensitivity_on_the_box(study):
     top = top_pairs(result.pairs.assign(significant=True), n=2)
     path_pairs = result.pairs[result.pairs["position"] == "path"]
     assert list(top["S2"]) == sorted(path_pairs["S2"], reverse=True)[:2]
+    # without S2 (the reduced searches' ranking): the same ST from the same base matrices,
+    # on half the design; no pairs.  (S1 moves within its noise: SALib centres the outputs
+    # on the mean of the whole design, which the BA matrices are no longer part of, and
+    # the S1 estimator is not shift-invariant; ST is.  The bootstrap draws other resamples.)
+    first = scene_sensitivity(samples, objectives=["render_cost"], positions=positions,
+                              base_samples=128, n_estimators=50, seed=0, second_order=False)
+    assert first.pairs.empty and list(first.pairs.columns) == list(PAIR_COLUMNS)
+    np.testing.assert_allclose(first.indices["ST"], result.indices["ST"], atol=1e-12)
+    assert (np.abs(first.indices["S1"] - result.indices["S1"])
+            <= result.indices["S1_conf"] + 1e-12).all()
+    assert np.isfinite(first.indices[["S1_conf", "ST_conf"]]).all().all()
+    assert rank_parameters(first.indices, "box", "render_cost") == ranking
 
 
 def test_the_gain_target_sees_only_improvements_over_the_recommended(study):

@@ -338,8 +338,10 @@ def run_sobol(args: argparse.Namespace) -> int:
             raise UserError(f"--hold-out {outside}: {args.cameras} has cameras 0..{n - 1}")
         # the reduced searches' own cameras stay out of their ranking: no leak
         train = samples[~samples["camera"].isin(args.hold_out)]
+        # the ranking reads the path's ST only: no S2 (half the design, no pair bootstraps)
         ranked = scene_sensitivity(train, objectives=list(dict.fromkeys(args.rank_objective)),
-                                   positions={}, target=args.rank_target, **options)
+                                   positions={}, target=args.rank_target, second_order=False,
+                                   **options)
         rows = []
         for objective in dict.fromkeys(args.rank_objective):
             st = ranked.indices[(ranked.indices["objective"] == objective)

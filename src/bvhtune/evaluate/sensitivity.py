@@ -309,6 +309,7 @@ def scene_sensitivity(
     target: str = "log",
     n_estimators: int = 100,
     folds: int = 5,
+    second_order: bool = True,
 ) -> SensitivityResult:
     """Sobol indices per scene and objective on a random forest fitted to ``samples``.
 
@@ -316,6 +317,9 @@ def scene_sensitivity(
     scene's traces, optionally concatenated with the Morris samples).  ``positions`` maps
     names to camera indices (e.g. :func:`bvhtune.tune.sensitivity.path_cameras`); the
     whole path (``position = "path"``, the camera a Sobol input) is always analysed.
+    ``second_order=False`` skips S2 (``pairs`` comes back empty): the design shrinks from
+    ``N (2 d + 2)`` to ``N (d + 2)`` points and the analysis skips the d² pair bootstraps,
+    for a caller that reads only S1 and ST (the reduced searches' ranking).
     """
     if target not in TARGETS:
         raise ValueError(f"target must be one of {', '.join(TARGETS)}, got {target!r}")
@@ -327,7 +331,7 @@ def scene_sensitivity(
         data = surrogate_samples(samples, objective)
         for scene, g in data.groupby("scene", sort=True):
             _scene_objective(parts, scene, objective, g, positions, base_samples, seed,
-                             r2_threshold, target, n_estimators, folds)
+                             r2_threshold, target, n_estimators, folds, second_order)
     indices = pd.DataFrame(parts["indices"], columns=list(INDEX_COLUMNS))
     pairs = pd.DataFrame(parts["pairs"], columns=list(PAIR_COLUMNS))
     surrogates = pd.DataFrame(parts["surrogates"], columns=list(SURROGATE_COLUMNS))
@@ -337,7 +341,7 @@ def scene_sensitivity(
 
 
 def _scene_objective(parts, scene, objective, g, positions, base_samples, seed, r2_threshold,
-                     target, n_estimators, folds) -> None:
+                     target, n_estimators, folds, second_order=True) -> None:
     values = g["value"].to_numpy(dtype=np.float64)
     if target in ("log", "gain"):
         if np.any(values <= 0):
@@ -380,7 +384,8 @@ def _scene_objective(parts, scene, objective, g, positions, base_samples, seed, 
         analyses.append((name, int(camera), list(PARAMETER_NAMES), at_camera(camera)))
     for position, camera, names, transform in analyses:
         indices, pairs = sobol_on_model(model.predict, names, base_samples=base_samples,
-                                        seed=seed, transform=transform)
+                                        seed=seed, transform=transform,
+                                        second_order=second_order)
         where = {**common, "position": position, "camera": camera}
         for row in indices.to_dict("records"):
             parts["indices"].append({**where, **row, "n_samples": len(g), "target": target})
