@@ -64,7 +64,7 @@ intervals:             # 95% bootstrap intervals of the headline numbers
 
 tradeoffs:             # README, "Trading speed for accuracy"
   iteration_caps: [10, 20, 40, 80]   # search stopped after k (caps above search.iterations dropped)
-  epsilons: [0, 0.1, 0.25, 0.5, 1]   # hybrid tuner (§4)
+  epsilons: [0, 0.25, 1]   # hybrid tuner (§4), run and extrapolated; paper profile: [0, 0.1, 0.25, 0.5, 1]
   hybrid:              # the ε-greedy tuner along the camera path: renders (timing job)
     scenes: [car]      # paper profile: all
     objectives: [render_time]        # paper profile: both (null)
@@ -92,10 +92,10 @@ sensitivity:           # which parameters matter (issue 18, docs/sensitivity.md)
   objectives: null     # search.objectives and the deterministic twin render_cost (free: one measurement values all three)
   positions: [start, middle, end]
   morris: {trajectories: 4, levels: 4, seed: 0}   # 3 x 49 points per scene ~ two cameras' baselines; paper profile: 10
-  sobol: {base_samples: 512, trees: 50, folds: 3, r2_threshold: 0.5, share: 0.9, target: log, seed: 0}
+  sobol: {base_samples: 256, trees: 25, folds: 3, r2_threshold: 0.5, share: 0.9, target: log, seed: 0}  # paper profile: 2048, 200 trees (docs/sensitivity.md: the precision each buys)
   reduced:             # Nelder-Mead over the top-k parameters (timing job per scene)
     ks: [2, 4, 6, 11]  # 11 is the full search itself, read from the baselines
-    cameras_per_scene: 2   # evenly spaced, left out of the ranking; paper profile: 5
+    cameras_per_scene: 1   # evenly spaced, left out of the ranking (7 searches per k and objective); paper profile: 5
     objectives: null   # search.objectives
     target: log
     iterations: null   # search.iterations
