@@ -115,7 +115,7 @@ def test_the_stage_switches_off(tmp_path, switch):
         timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
     jobs = set(re.findall(r"^(\w+)\s+\d+$", result.stdout, re.M))
-    assert "tune_sponza_0" in jobs  # the dry run did list the jobs
+    assert "tune" in jobs  # the dry run did list the jobs (rule tune: one job per scene and chunk)
     assert not jobs & {"sensitivity_morris", "sensitivity_sobol", "reduced",
                        "reduced_metrics", "fig_sensitivity"}
 
