@@ -128,3 +128,23 @@ def test_a_detail_too_large_for_memory_is_refused_up_front(command, repo_root, t
                       "--out", str(tmp_path / "x.png")], capsys)
     assert code == 2, err
     assert f"--detail {detail:g}" in err and "GiB of memory" in err
+
+
+def test_each_module_registers_the_commands_main_routes_to_it():
+    """main.COMMANDS says which module owns which sub-command, so a command line imports
+    only its own; a command added to a module but not to the map would be unreachable."""
+    import argparse
+    import importlib
+
+    from bvhtune.cli.main import COMMANDS, build_parser
+
+    for module, names in COMMANDS.items():
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(module).register(sub)
+        assert tuple(sorted(sub.choices)) == tuple(sorted(names)), module
+    everything = build_parser()._subparsers._group_actions[0].choices
+    assert sorted(everything) == sorted(n for names in COMMANDS.values() for n in names)
+    # a command line registers only its command's module; no command registers them all
+    assert list(build_parser(["plot", "--help"])._subparsers._group_actions[0].choices) == [
+        "plot", "summary", "estimate"]
+    assert len(build_parser(["--help"])._subparsers._group_actions[0].choices) == len(everything)

@@ -11,31 +11,50 @@ import argparse
 import importlib
 import sys
 
-#: sub-command modules, in the order of the data flow
-COMMAND_MODULES = (
-    "bvhtune.cli.bvh_commands",
-    "bvhtune.cli.scene_commands",
-    "bvhtune.cli.render_commands",
-    "bvhtune.cli.tune_commands",
-    "bvhtune.cli.evaluate_commands",
-    "bvhtune.cli.confirm_commands",
-    "bvhtune.cli.plot_commands",
-    "bvhtune.cli.tradeoff_commands",
-    "bvhtune.cli.sensitivity_commands",
-)
+#: sub-command modules, in the order of the data flow, each with the sub-commands it registers
+#: (tests/test_faults_cli.py checks the names against what each module really registers)
+COMMANDS = {
+    "bvhtune.cli.bvh_commands": ("bench-trace", "bvh-info"),
+    "bvhtune.cli.scene_commands": ("cameras", "indicators", "scene-info"),
+    "bvhtune.cli.render_commands": ("bench-render", "preview", "render"),
+    "bvhtune.cli.tune_commands": ("collect-traces", "tune"),
+    "bvhtune.cli.evaluate_commands": ("evaluate", "metrics"),
+    "bvhtune.cli.confirm_commands": ("confirm",),
+    "bvhtune.cli.plot_commands": ("estimate", "plot", "summary"),
+    "bvhtune.cli.tradeoff_commands": ("tradeoff",),
+    "bvhtune.cli.sensitivity_commands": ("sensitivity",),
+}
+COMMAND_MODULES = tuple(COMMANDS)
 
 
 class UserError(Exception):
     """An error caused by input the user can fix; printed without a traceback."""
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _modules_for(argv: list[str]) -> tuple[str, ...]:
+    """The sub-command modules a command line needs: only the named command's module.
+
+    Registering a module imports what its options' defaults come from (the estimators,
+    scipy, numba), about 2 s of CPU for all of them, and the workflow runs ``bvhtune``
+    about a hundred times: a plot job has no need of scikit-learn.  Without a known
+    command (``bvhtune``, ``bvhtune --help``, a typo) every module is registered, so the
+    help and argparse's "invalid choice" message list them all.
+    """
+    first = next((a for a in argv if not a.startswith("-")), None)
+    for module, names in COMMANDS.items():
+        if first in names:
+            return (module,)
+    return COMMAND_MODULES
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser: with every sub-command, or given a command line only the one it names."""
     parser = argparse.ArgumentParser(
         prog="bvhtune",
         description="Hybrid online autotuning of Embree BVH parameters (EGPGV 2019 reproduction)",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    for name in COMMAND_MODULES:
+    for name in COMMAND_MODULES if argv is None else _modules_for(argv):
         importlib.import_module(name).register(sub)
     return parser
 
@@ -68,7 +87,7 @@ def _file_error(exc: OSError) -> str:
 def main(argv: list[str] | None = None) -> int:
     from bvhtune.bvh.errors import EmbreeBuildError
 
-    parser = build_parser()
+    parser = build_parser(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
