@@ -261,7 +261,7 @@ def test_summary_puts_our_numbers_beside_the_papers(workflow):
 def test_the_estimate_is_printed_before_the_baselines_start(workflow):
     text = workflow.output
     assert "# Run-time estimate: profile test" in text
-    first_tune = re.search(r"rule tune_\w+:", text)
+    first_tune = re.search(r"rule tune:", text)
     assert first_tune is not None
     assert text.index("# Run-time estimate") < first_tune.start()
     estimate = (workflow.results / "runtime_estimate.md").read_text()
