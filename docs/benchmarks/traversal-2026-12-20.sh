@@ -3,7 +3,7 @@
 # the embree-like tree at the same width: kernel_ratio), then bench-render on every stand-in.
 # One thread each side, runners interleaved in rounds, medians; the load average is printed
 # before every run (the machine is shared: only the same-run ratios are comparable).
-cd /work/main
+cd "$(dirname "$0")/../.."
 for C in '{}' '{"branchingFactor": 4, "maxLeafSize": 4}' '{"branchingFactor": 8, "maxLeafSize": 4}'; do
   echo "=== bunny $C $(cat /proc/loadavg)"
   .venv/bin/bvhtune bench-trace --mesh scenes/meshes/bunny.obj --subdivide 1 --config "$C" --repeats 9 --compact-json
