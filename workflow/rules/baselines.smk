@@ -17,6 +17,7 @@ rule probe:
         code=stage_code("tune"),
     output:
         [trace_file("{scene}", o, 0, probe=True) for o in OBJECTIVES],
+        drift=drift_file("probe_{scene}"),
     log:
         f"{RESULTS}/logs/{{scene}}/probe.log",
     benchmark:
@@ -36,11 +37,13 @@ rule probe:
         seed=SEARCH["seed"],
         measurement=scene_measurement_arguments,
         remeasure=remeasure_argument(),
+        drift_repeats=CONFIRM["drift_repeats"],
     shell:
         "bvhtune tune --scene {input.scene} --cameras {input.cameras} --camera 0"
         " {params.objectives} --iterations {params.iterations} --seed {params.seed}"
         " {params.measurement} {params.remeasure} --out {params.out} --cache {params.cache}"
-        " --writer probe-{wildcards.scene} > {log} 2>&1"
+        " --writer probe-{wildcards.scene} --drift {output.drift}"
+        " --drift-repeats {params.drift_repeats} > {log} 2>&1"
 
 
 rule runtime_estimate:
