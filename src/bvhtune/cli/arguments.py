@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 
 def _number(text: str, kind, expected: str):
@@ -126,6 +127,22 @@ _RBF_OPTIONS = {
     "n_epochs": ("--epochs", positive_int, "passes over the training samples"),
     "decay": ("--decay", non_negative_number, "epoch e uses α / (1 + decay·e)"),
 }
+
+
+def add_drift_arguments(p, job: str | None = None, job_option: bool = True) -> None:
+    """``--drift``, ``--drift-repeats`` and ``--job`` of a timing job (issue 15); ``job``:
+    the default name (None: the job's ``--writer``); ``job_option=False`` leaves ``--job``
+    out (``tune`` names its drift rows by ``--writer``)."""
+    p.add_argument("--drift", type=Path, default=None,
+                   help="write the job's drift table here: the recommended configuration of "
+                        "its first camera measured at its start and end, outside the cache "
+                        "(bvhtune.tune.drift)")
+    p.add_argument("--drift-repeats", type=positive_int, default=3,
+                   help="repeats of each drift probe (default 3)")
+    if job_option:
+        p.add_argument("--job", default=job,
+                       help=f"the job's name in the drift table (default: "
+                            f"{job if job is not None else '--writer'})")
 
 
 def add_rbf_arguments(p) -> None:

@@ -28,7 +28,6 @@ from pathlib import Path
 
 from bvhtune.cli import arguments
 from bvhtune.cli.main import UserError
-from bvhtune.cli.sensitivity_commands import add_drift_arguments
 
 
 def register(subparsers) -> None:
@@ -81,7 +80,7 @@ def register(subparsers) -> None:
                     help="bootstrap draws of each width (default 1000)")
     tr.add_argument("--out", required=True, type=Path, help="the trade table (CSV)")
     tr.add_argument("--raw", required=True, type=Path, help="its raw repeats (CSV)")
-    add_drift_arguments(tr, "confirm_trade")
+    arguments.add_drift_arguments(tr, "confirm_trade")
     tr.set_defaults(func=run_trade)
 
     fs = sub.add_parser("frame-size", help="Kendall τ of a search's top configurations at the "
@@ -99,7 +98,7 @@ def register(subparsers) -> None:
                     metavar=("WIDTH", "HEIGHT"), help="the larger frame (default 128 128, §3.3)")
     fs.add_argument("--out", required=True, type=Path, help="the agreement table (CSV)")
     fs.add_argument("--raw", required=True, type=Path, help="the medians at both sizes (CSV)")
-    add_drift_arguments(fs, "confirm_frame_size")
+    arguments.add_drift_arguments(fs, "confirm_frame_size")
     fs.set_defaults(func=run_frame_size)
 
     o = sub.add_parser("overlap", help="do two runs' headline intervals overlap? (issue 15's "

@@ -70,7 +70,7 @@ def register(subparsers) -> None:
     p.add_argument("--cache", type=Path, default=None,
                    help="measurement cache directory (shared with the baselines)")
     p.add_argument("--writer", default="sensitivity", help="name of this run's cache segment")
-    add_drift_arguments(p)
+    arguments.add_drift_arguments(p)
     p.add_argument("--samples", required=True, type=Path, help="the Morris samples table to write")
     p.add_argument("--analysis", required=True, type=Path, help="the Morris analysis table to write")
     p.set_defaults(func=run_morris)
@@ -131,7 +131,7 @@ def register(subparsers) -> None:
                    help="render a new frame whenever a search repeats a configuration")
     p.add_argument("--cache", type=Path, default=None, help="measurement cache directory")
     p.add_argument("--writer", default="reduced", help="name of this run's cache segment")
-    add_drift_arguments(p)
+    arguments.add_drift_arguments(p)
     p.add_argument("--out", required=True, type=Path,
                    help="results directory (traces at OUT/reduced/<scene>/<objective>/k<KK>/)")
     p.add_argument("--traces", type=Path, default=None,
@@ -177,19 +177,6 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, nargs="+", type=Path,
                    help="figure file(s); the suffix chooses the format")
     p.set_defaults(func=run_plot)
-
-
-def add_drift_arguments(p, job: str | None = None) -> None:
-    """``--drift``, ``--drift-repeats`` and ``--job`` of a timing job (issue 15); ``job``:
-    the default name (None: the job's ``--writer``)."""
-    p.add_argument("--drift", type=Path, default=None,
-                   help="write the job's drift table here: the recommended configuration of "
-                        "its first camera measured at its start and end (bvhtune.tune.drift)")
-    p.add_argument("--drift-repeats", type=arguments.positive_int, default=3,
-                   help="repeats of each drift probe (default 3)")
-    p.add_argument("--job", default=job,
-                   help=f"the job's name in the drift table (default: "
-                        f"{job if job is not None else '--writer'})")
 
 
 def drift_sessions(args, objectives, camera_index, cameras=None):

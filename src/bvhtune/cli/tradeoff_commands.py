@@ -42,7 +42,7 @@ from bvhtune.cli.evaluate_commands import (_load_traces, _tables, _traces_text, 
 from bvhtune.cli.main import UserError
 from bvhtune.contracts import artifact
 from bvhtune.cli import arguments
-from bvhtune.cli.sensitivity_commands import add_drift_arguments, drift_sessions
+from bvhtune.cli.sensitivity_commands import drift_sessions
 
 
 def _file(name: str) -> str:
@@ -130,7 +130,7 @@ def register(subparsers) -> None:
     h.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the runs")
     arguments.add_rbf_arguments(h)
     h.add_argument("--out", required=True, type=Path, help="output directory")
-    add_drift_arguments(h, "tradeoff_hybrid_run")
+    arguments.add_drift_arguments(h, "tradeoff_hybrid_run")
     h.set_defaults(func=run_hybrid)
 
     m = sub.add_parser("model-size", help="study 3: RBF feature counts and table sizes against "
@@ -148,7 +148,7 @@ def register(subparsers) -> None:
     arguments.add_ridge_argument(m)
     arguments.add_rbf_arguments(m)
     m.add_argument("--out", required=True, type=Path, help="output directory")
-    add_drift_arguments(m, "tradeoff_model_size")
+    arguments.add_drift_arguments(m, "tradeoff_model_size")
     m.set_defaults(func=run_model_size_command)
 
     r = sub.add_parser("repeats", help="study 4: repeats per measurement against ranking "
@@ -167,7 +167,7 @@ def register(subparsers) -> None:
     r.add_argument("--seed", type=arguments.non_negative_int, default=0,
                    help="seed of the measuring order")
     r.add_argument("--out", required=True, type=Path, help="output directory")
-    add_drift_arguments(r, "tradeoff_repeats")
+    arguments.add_drift_arguments(r, "tradeoff_repeats")
     r.set_defaults(func=run_repeats)
 
     p = sub.add_parser("plot", help="draw a study's figure from its summary table")

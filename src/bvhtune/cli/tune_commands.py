@@ -56,12 +56,7 @@ def register(subparsers) -> None:
     tune.add_argument("--remeasure-repeats", action="store_true",
                       help="render a new frame whenever a search repeats a configuration it "
                            "visited (as §5.2.1 does) instead of reusing its measurement")
-    tune.add_argument("--drift", type=Path, default=None,
-                      help="write the job's drift table here: the recommended configuration "
-                           "of its first camera measured at its start and its end, outside "
-                           "the cache (issue 15; bvhtune.tune.drift)")
-    tune.add_argument("--drift-repeats", type=arguments.positive_int, default=3,
-                      help="repeats of each drift probe (default 3)")
+    arguments.add_drift_arguments(tune, job_option=False)
     tune.add_argument("--json", action="store_true", help="print the results as JSON")
     tune.set_defaults(func=run_tune)
 
