@@ -296,21 +296,17 @@ def test_a_moved_project_is_up_to_date(workflow, tmp_path):
 # "rule wildcards" for one job of it ("tune scene=car, chunk=0")
 TUNE_SPONZA, TUNE_CAR = "tune scene=sponza, chunk=0", "tune scene=car, chunk=0"
 DELETIONS = {
-    "cache and traces": (["cache", "traces"], {"trace", "collect_traces", "evaluate", "metrics",
-                                               "fig4", "summary"},
-                         {"cameras", "indicators", "tune"}),
-    "cache and tune jobs": (["cache", "tune"], {TUNE_SPONZA, TUNE_CAR, "trace",
-                                                "collect_traces", "evaluate", "summary"},
+    "cache and tune jobs": (["cache", "tune"], {TUNE_SPONZA, TUNE_CAR, "collect_traces",
+                                                "evaluate", "metrics", "fig4", "summary"},
                             {"cameras", "indicators"}),
     "one cameras.csv": (["sponza/cameras.csv"], {"cameras", "indicators", "preview", "probe",
                                                   TUNE_SPONZA, "evaluate", "summary"},
                         {TUNE_CAR, "scene_info"}),
     "evaluation": (["evaluation"], {"evaluate", "metrics", "fig4", "fig5", "tradeoff_frontier",
                                     "summary"}, {"collect_traces", "tune"}),
-    # the tune job's own copy (its chunk directory) is published again: nothing is searched
-    "one trace": (["traces/car/total_time/camera_0003.json"],
-                  {"trace scene=car, objective=total_time, camera=0003", "collect_traces",
-                   "evaluate", "summary"}, {"tune"}),
+    # one chunk directory: its tune job alone searches again (replaying the cache)
+    "one tune job": (["tune/car/chunk_0"], {TUNE_CAR, "collect_traces", "evaluate", "summary"},
+                     {TUNE_SPONZA, "cameras", "indicators"}),
     "a trade-off table": (["tradeoffs/repeats_summary.csv"],
                           {"tradeoff_repeats", "fig_tradeoff"}, {"evaluate"}),
 }
@@ -334,12 +330,12 @@ def test_a_deleted_intermediate_is_rebuilt_with_what_depends_on_it(workflow, tmp
 
 def test_one_forcerun_reruns_every_tune_job(workflow):
     """Issue 13: the tune jobs are one rule, so `--forcerun tune` names them all; every
-    trace file is published again, the scenes' own stages are not rerun."""
+    later stage reruns, the scenes' own stages do not."""
     jobs = workflow.planned("--forcerun", "tune")
     tune = sorted(w for rule, w in jobs if rule == "tune")
     assert tune == sorted(f"scene={s}, chunk=0" for s in workflow.config["scenes"]), tune
     names = {rule for rule, _ in jobs}
-    assert {"trace", "collect_traces", "evaluate", "summary"} <= names
+    assert {"collect_traces", "evaluate", "summary"} <= names
     assert not {"cameras", "indicators", "scene_info", "preview", "probe"} & names
 
 

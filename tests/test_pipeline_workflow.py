@@ -114,7 +114,7 @@ def _wildcards(text: str, rule: str) -> list[dict[str, str]]:
 
 def test_full_dag_of_the_test_profile(tmp_path):
     """Every stage is in the default target, each scene's baseline in its own chunk jobs
-    (one rule `tune`, wildcards scene and chunk), each trace file published by `trace`."""
+    (one rule `tune`, wildcards scene and chunk), no job per trace file."""
     config = yaml.safe_load((REPO / "config" / "test.yaml").read_text())
     jobs = dry_run(tmp_path)
     n_scenes = len(config["scenes"])
@@ -122,7 +122,7 @@ def test_full_dag_of_the_test_profile(tmp_path):
         assert jobs[rule] == n_scenes, rule
     assert sorted((w["scene"], w["chunk"]) for w in _wildcards(jobs["_text"], "tune")) \
         == sorted((scene, "0") for scene in config["scenes"])
-    assert jobs["trace"] == n_scenes * config["cameras"] * len(config["search"]["objectives"])
+    assert "trace" not in jobs
     for rule in ("runtime_estimate", "collect_traces", "evaluate", "metrics", "fig2", "fig4",
                  "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "previews",
                  "resolved_config", "summary", "all"):
@@ -132,7 +132,7 @@ def test_full_dag_of_the_test_profile(tmp_path):
 def test_paper_profile_chunks_the_baselines(tmp_path):
     """100 cameras in jobs of 10: ten tune jobs per scene, and the probe before them."""
     jobs = dry_run(tmp_path, profile="paper")
-    assert jobs["tune"] == 7 * 10 and jobs["trace"] == 7 * 100 * 2
+    assert jobs["tune"] == 7 * 10 and "trace" not in jobs
     chunks = {(w["scene"], w["chunk"]) for w in _wildcards(jobs["_text"], "tune")}
     assert len(chunks) == 7 * 10 and {c for _, c in chunks} == {str(c) for c in range(10)}
     assert jobs["probe"] == 7 and jobs["runtime_estimate"] == 1
@@ -178,7 +178,7 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
 def test_per_scene_target_makes_only_that_scene(tmp_path):
     """`snakemake <results>/car/results.txt`: the scene's own results (rule scene)."""
     jobs = dry_run(tmp_path, "results/test/car/results.txt")
-    assert jobs["tune"] == 1 and jobs["scene"] == 1 and jobs["trace"] == 5 * 2
+    assert jobs["tune"] == 1 and jobs["scene"] == 1
     assert _wildcards(jobs["_text"], "tune") == [{"scene": "car", "chunk": "0"}]
     for rule in ("cameras", "indicators", "scene_info", "preview"):
         assert jobs[rule] == 1, rule
@@ -203,16 +203,23 @@ def test_default_profile_runs_from_a_different_working_directory(tmp_path):
 
 
 def test_stale_trace_files_are_never_read(tmp_path):
-    """A trace file the configuration does not produce (an earlier run's) is no input: the
-    commands are given the configuration's trace files, never a directory to scan."""
-    stale = tmp_path / "results" / "test" / "traces" / "gallery" / "render_time" / "camera_0000.json"
-    stale.parent.mkdir(parents=True)
-    stale.write_text("{}")
+    """A search the configuration does not produce (an earlier run's) is no input: the
+    commands are given the configuration's own chunk directories (declared outputs, which
+    Snakemake empties before their job reruns), never the results folder to scan."""
+    config = yaml.safe_load((REPO / "config" / "test.yaml").read_text())
+    stale = tmp_path / "results" / "test" / "tune" / "gallery" / "chunk_7"
+    (stale / "traces" / "gallery" / "render_time").mkdir(parents=True)
+    (stale / "traces" / "gallery" / "render_time" / "camera_0070.json").write_text("{}")
     result = snakemake("-n", "-p", "--cores", "2", "--configfile",
                        str(REPO / "config" / "test.yaml"), cwd=tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr
     commands = [line for line in result.stdout.splitlines()
                 if "bvhtune collect-traces" in line or "bvhtune evaluate" in line]
-    assert commands and all("camera_0000.json" in c for c in commands)
-    assert not any("gallery" in c or c.rstrip().endswith("/traces") for c in commands)
+    assert commands
+    for command in commands:
+        for scene in config["scenes"]:
+            assert f"results/test/tune/{scene}/chunk_0" in command, (scene, command)
+        assert "gallery" not in command and "chunk_7" not in command
+        assert not any(word.rstrip("/").endswith(("results/test", "/tune", "/traces"))
+                       for word in command.split())
     shutil.rmtree(tmp_path / "results")

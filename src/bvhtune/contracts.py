@@ -379,7 +379,7 @@ for _item in (
     # tune stage
     Artifact("tune_chunk", "tune/{scene}/chunk_{chunk}", "tune", kind="directory",
              doc="one tune job's `--out`: the trace files of its chunk of cameras (below it "
-                 "as `trace`'s path); the rule `trace` publishes each to `traces/`"),
+                 "as `trace`'s path), the input of every stage that reads searches"),
     Artifact("trace", "traces/{scene}/{objective}/camera_{camera}.json", "tune", kind="trace",
              doc="one search (one camera, one objective); `{camera}` is 4 digits"),
     Artifact("probe_trace", "probe/traces/{scene}/{objective}/camera_0000.json", "tune",

@@ -127,19 +127,6 @@ rule tune:
         " --drift {output.drift} --drift-repeats {params.drift_repeats} > {log} 2>&1"
 
 
-rule trace:
-    """One search's trace file, published from the chunk directory of its tune job."""
-    input:
-        chunk=trace_chunk,
-    output:
-        artifact_path("trace"),
-    log:
-        f"{RESULTS}/logs/{{scene}}/trace_{{objective}}_{{camera}}.log",
-    localrule: True
-    run:
-        publish_trace(input.chunk, wildcards, output[0], log[0])
-
-
 rule collect_traces:
     """The tidy trace tables of docs/ARCHITECTURE.md: one row per search iteration, and
     the recommended configuration's own measurement per camera (iteration -1)."""

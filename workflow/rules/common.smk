@@ -333,30 +333,20 @@ def chunk_cameras(wildcards):
     return " ".join(f"--camera {k}" for k in camera_chunks()[int(wildcards.chunk)])
 
 
-def trace_chunk(wildcards):
-    """The tune job (chunk directory) that searched a trace file's camera."""
-    chunk = int(wildcards.camera) // SEARCH["cameras_per_job"]
-    return artifact_path("tune_chunk", scene=wildcards.scene, chunk=chunk)
-
-
-def publish_trace(chunk, wildcards, target, log):
-    """Copy a trace file from its tune job's chunk directory (laid out as RESULTS) to
-    traces/: a fresh file, so it is newer than the chunk it comes from."""
-    import shutil
-
-    source = contracts.path("trace", chunk, **dict(wildcards.items()))
-    shutil.copyfile(source, target)
-    Path(log).parent.mkdir(parents=True, exist_ok=True)
-    Path(log).write_text(f"{source} -> {target}\n")
-
-
 def scene_traces(scene):
-    return [trace_file(scene, o, k) for o in OBJECTIVES for k in range(N_CAMERAS)]
+    """A scene's searches: its tune jobs' chunk directories (artifact ``tune_chunk``), which
+    hold its trace files and nothing else; the CLIs read the ``camera_*.json`` below them
+    (bvhtune.tune.store.iter_trace_files)."""
+    return [
+        artifact_path("tune_chunk", scene=scene, chunk=chunk)
+        for chunk in range(len(camera_chunks()))
+    ]
 
 
 def all_traces():
-    """Every trace file of the configuration: the CLIs read exactly these (a stale trace
-    file of an earlier configuration beside them is never read)."""
+    """Every search of the configuration, as its tune jobs' chunk directories: the CLIs
+    read exactly the trace files below these (Snakemake empties a directory output before
+    its job reruns, so no stale trace of an earlier configuration is among them)."""
     return [path for scene in SCENES for path in scene_traces(scene)]
 
 

@@ -509,9 +509,10 @@ def read_trace(path: str | os.PathLike) -> dict[str, Any]:
 
 def iter_trace_files(sources: str | os.PathLike | Iterable[str | os.PathLike]) -> list[Path]:
     """The trace files of ``sources``: trace files as given, and every ``camera_*.json``
-    below a directory among them, sorted and without repeats.  The workflow passes the
-    files (so its DAG is the data flow); a directory is for use by hand.  Nothing found,
-    or a source that does not exist, is a :class:`FileNotFoundError` naming it."""
+    below a directory among them, sorted by scene, objective and camera, without repeats.
+    The workflow passes its tune jobs' chunk directories (declared outputs, so its DAG is
+    the data flow).  Nothing found, or a source that does not exist, is a
+    :class:`FileNotFoundError` naming it."""
     if isinstance(sources, (str, os.PathLike)):
         sources = [sources]
     found: set[Path] = set()
@@ -527,4 +528,6 @@ def iter_trace_files(sources: str | os.PathLike | Iterable[str | os.PathLike]) -
             raise FileNotFoundError(f"trace file not found: {source}")
     if not found:
         raise FileNotFoundError("no trace files given")
-    return sorted(found)
+    # by scene, objective and camera (the trace path's last three parts), whichever folder
+    # holds them: a chunk directory's files sort as the same files under traces/ would
+    return sorted(found, key=lambda p: (p.parts[-3:], p))
