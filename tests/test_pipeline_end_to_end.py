@@ -197,7 +197,10 @@ def test_every_number_is_finite(workflow):
     be = metrics["break_even"].to_numpy(float)
     assert (np.isfinite(be) | (metrics["break_even_class"] == "parallel")).all()
     reduction = metrics["overhead_reduction"].to_numpy(float)
-    assert (np.isfinite(reduction) | (metrics["search_overhead"] == 0)).all()
+    # undefined where the search had no overhead to reduce (o_s <= 0; evaluate/metrics.py):
+    # confirmed, the best's re-measured median can exceed the search's mean single frame
+    assert (np.isfinite(reduction) | (metrics["search_overhead"] <= 0)).all()
+    assert np.isfinite(reduction[metrics["search_overhead"].to_numpy(float) > 0]).all()
     summary = pd.read_csv(r / "metrics" / "summary.csv")
     for column in summary.select_dtypes("number").columns:
         values = summary[column].to_numpy(float)
