@@ -1,7 +1,7 @@
 """The confirmation stage's commands end to end on real baselines (issue 15).
 
 Real Embree builds and real frames of the two Cornell boxes of scenes/meshes: `bvhtune
-tune --drift`, `evaluate`, `confirm candidates|run|gather|trade`, `metrics --confirmed`
+tune --drift`, `evaluate`, `confirm candidates|run|gather|drift|trade`, `metrics --confirmed`
 and the summary's sections.  The objective is the deterministic render_cost, so what the
 confirmation must give is known exactly: the trace's counts, no spread, a drift of 1, and
 confirmed metrics equal to the single-measurement ones.
@@ -52,10 +52,11 @@ def run(tmp_path_factory, mesh_dir):
     assert main(["confirm", "gather",
                  "--medians", *(str(root / "confirm" / n / "medians.csv") for n in SCENES),
                  "--raw", *(str(root / "confirm" / n / "raw.csv") for n in SCENES),
-                 "--drift", *(str(p) for p in sorted((root / "drift").glob("*.csv"))),
                  "--out-medians", str(root / "confirm" / "medians.csv"),
-                 "--out-raw", str(root / "confirm" / "raw.csv"),
-                 "--out-drift", str(root / "confirm" / "drift.csv")]) == 0
+                 "--out-raw", str(root / "confirm" / "raw.csv")]) == 0
+    assert main(["confirm", "drift", "--medians", str(root / "confirm" / "medians.csv"),
+                 "--drift", *(str(p) for p in sorted((root / "drift").glob("*.csv"))),
+                 "--out", str(root / "confirm" / "drift.csv")]) == 0
     for out, extra in (("metrics", []),
                        ("confirmed", ["--confirmed", str(root / "confirm" / "medians.csv")])):
         assert main(["metrics", "--evaluation", str(ev), "--n-resamples", "50",

@@ -192,6 +192,11 @@ def test_per_figure_target_makes_only_that_figure(tmp_path):
     others = {"fig2", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "previews", "summary",
               "preview"}
     assert not others & set(jobs), others & set(jobs)
+    # the metrics read the confirmed medians, not the drift summary: no sensitivity or
+    # trade-off job stands between the searches and a figure
+    assert jobs["confirm_gather"] == 1 and "drift_summary" not in jobs
+    studies = {rule for rule in jobs if rule.startswith(("sensitivity", "reduced", "tradeoff"))}
+    assert not studies, studies
 
 
 def test_default_profile_runs_from_a_different_working_directory(tmp_path):

@@ -4,9 +4,10 @@
 # split (the profile's own camera normalisation: the other readings keep their single
 # measurements); `confirm` is one timing job per scene that measures every distinct
 # configuration confirm.repeats times in a seeded interleaved order, with a drift probe at
-# its start and end; `confirm_gather` joins the scenes and flags the timing jobs whose
-# drift exceeds the confirmed spread (every job that claims timing=1 and writes a drift
-# table).  confirm.repeats 0: no rules.
+# its start and end; `confirm_gather` joins the scenes' medians, which the metrics read;
+# `drift_summary` flags the timing jobs whose drift exceeds the confirmed spread (every job
+# that claims timing=1 and writes a drift table), for the summary only: so the metrics and
+# figures wait for no sensitivity or trade-off job.  confirm.repeats 0: no rules.
 
 
 if CONFIRMING:
@@ -67,10 +68,26 @@ if CONFIRMING:
             " --drift {output.drift} --out {params.out} > {log} 2>&1"
 
     rule confirm_gather:
-        """Every scene's confirmed values, and every timing job's drift, flagged."""
+        """Every scene's confirmed values, joined: what the metrics read."""
         input:
             medians=expand(artifact_path("confirm_scene_medians"), scene=SCENES),
             raw=expand(artifact_path("confirm_scene_raw"), scene=SCENES),
+            code=stage_code("confirm"),
+        output:
+            medians=artifact_path("confirmed_medians"),
+            raw=artifact_path("confirm_raw"),
+        log:
+            f"{RESULTS}/logs/confirm_gather.log",
+        conda:
+            CONDA_ENV
+        shell:
+            "bvhtune confirm gather --medians {input.medians} --raw {input.raw}"
+            " --out-medians {output.medians} --out-raw {output.raw} > {log} 2>&1"
+
+    rule drift_summary:
+        """Every timing job's drift, flagged against the confirmed spread (the summary)."""
+        input:
+            medians=artifact_path("confirmed_medians"),
             # every timing job's drift table (a function: the sensitivity and trade-off
             # stages' switches are defined by later rule files): the tune and confirmation
             # jobs, the probes once their rule writes one, the trade studies, Morris and
@@ -104,21 +121,17 @@ if CONFIRMING:
             ],
             code=stage_code("confirm"),
         output:
-            medians=artifact_path("confirmed_medians"),
-            raw=artifact_path("confirm_raw"),
-            drift=artifact_path("drift_summary"),
+            artifact_path("drift_summary"),
         log:
-            f"{RESULTS}/logs/confirm_gather.log",
+            f"{RESULTS}/logs/drift_summary.log",
         conda:
             CONDA_ENV
         params:
             spread=CONFIRM["spread"],
             factor=CONFIRM["factor"],
         shell:
-            "bvhtune confirm gather --medians {input.medians} --raw {input.raw}"
-            " --drift {input.drift} --spread {params.spread} --factor {params.factor}"
-            " --out-medians {output.medians} --out-raw {output.raw}"
-            " --out-drift {output.drift} > {log} 2>&1"
+            "bvhtune confirm drift --medians {input.medians} --drift {input.drift}"
+            " --spread {params.spread} --factor {params.factor} --out {output} > {log} 2>&1"
 
     # The trade, measured (docs/confirmation.md): what a repeat is worth, and what the small
     # frame costs in ranking agreement.  One timing job per configured scene; the results

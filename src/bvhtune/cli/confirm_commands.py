@@ -1,4 +1,4 @@
-"""Sub-commands of the confirmation stage (issue 15): ``bvhtune confirm candidates|run|gather``.
+"""Sub-commands of the confirmation stage (issue 15): ``bvhtune confirm candidates|run|gather|drift``.
 
 The §5.1–5.2 metrics compare single frames (§5.2.1); the confirmation re-measures the
 configurations they compare, R times each, interleaved (:mod:`bvhtune.evaluate.confirm`):
@@ -13,8 +13,11 @@ configurations they compare, R times each, interleaved (:mod:`bvhtune.evaluate.c
   the probes and repeats bypass the measurement cache (a repeat must be a new frame);
 * ``trade`` and ``frame-size`` are the trade studies' timing jobs; with ``--drift`` each
   writes its drift table (a probe of its first camera around its measurements);
-* ``gather`` joins the scenes' tables and flags every timing job whose drift exceeds the
-  confirmed spread (:func:`bvhtune.tune.drift.flag_drift`).
+* ``gather`` joins the scenes' tables: the confirmed medians the metrics read;
+* ``drift`` flags every timing job whose drift exceeds the confirmed spread
+  (:func:`bvhtune.tune.drift.flag_drift`), for the summary.  It is its own step so that the
+  metrics and figures do not wait for the sensitivity and trade-off stages' timing jobs,
+  whose drift it also reads.
 
 docs/confirmation.md describes the stage.
 """
@@ -110,19 +113,25 @@ def register(subparsers) -> None:
     o.add_argument("--out", type=Path, default=None, help="write the comparison (CSV)")
     o.set_defaults(func=run_overlap)
 
-    g = sub.add_parser("gather", help="join the scenes' confirmations and flag the drift")
+    g = sub.add_parser("gather", help="join the scenes' confirmations")
     g.add_argument("--medians", required=True, nargs="+", type=Path, help="per-scene medians.csv")
     g.add_argument("--raw", required=True, nargs="+", type=Path, help="per-scene raw.csv")
-    g.add_argument("--drift", nargs="*", type=Path, default=[],
-                   help="every timing job's drift table (tune and confirmation jobs)")
-    g.add_argument("--spread", choices=("iqr", "mad"), default="iqr",
-                   help="the confirmed spread drift is compared with (default iqr)")
-    g.add_argument("--factor", type=arguments.positive_number, default=1.0,
-                   help="flag |ratio - 1| > factor x relative spread (default 1)")
     g.add_argument("--out-medians", required=True, type=Path)
     g.add_argument("--out-raw", required=True, type=Path)
-    g.add_argument("--out-drift", required=True, type=Path)
     g.set_defaults(func=run_gather)
+
+    d = sub.add_parser("drift", help="flag the timing jobs whose drift exceeds the confirmed "
+                                     "spread")
+    d.add_argument("--medians", required=True, type=Path,
+                   help="the gathered confirmed medians (confirm gather --out-medians)")
+    d.add_argument("--drift", nargs="*", type=Path, default=[],
+                   help="every timing job's drift table")
+    d.add_argument("--spread", choices=("iqr", "mad"), default="iqr",
+                   help="the confirmed spread drift is compared with (default iqr)")
+    d.add_argument("--factor", type=arguments.positive_number, default=1.0,
+                   help="flag |ratio - 1| > factor x relative spread (default 1)")
+    d.add_argument("--out", required=True, type=Path)
+    d.set_defaults(func=run_drift)
 
 
 def run_candidates(args) -> int:
@@ -216,27 +225,36 @@ def run_gather(args) -> int:
     import pandas as pd
 
     from bvhtune.contracts import read_table, write_table
-    from bvhtune.tune.drift import DRIFT_COLUMNS, flag_drift
 
     medians = pd.concat([read_table(p, "confirm_scene_medians") for p in args.medians],
                         ignore_index=True)
     raw = pd.concat([read_table(p, "confirm_scene_raw") for p in args.raw], ignore_index=True)
+    key = ["scene", "camera", "objective", "label", "split"]
+    medians = medians.sort_values(key, kind="mergesort").reset_index(drop=True)
+    raw = raw.sort_values(["scene", "order"], kind="mergesort").reset_index(drop=True)
+    write_table(medians, args.out_medians, "confirmed_medians")
+    write_table(raw, args.out_raw, "confirm_raw")
+    print(f"{len(medians)} confirmed values", file=sys.stderr)
+    return 0
+
+
+def run_drift(args) -> int:
+    import pandas as pd
+
+    from bvhtune.contracts import read_table, write_table
+    from bvhtune.tune.drift import DRIFT_COLUMNS, flag_drift
+
+    medians = read_table(args.medians, "confirmed_medians")
     drifts = [read_table(p, "drift") for p in args.drift]
     drifts = [d for d in drifts if len(d)]
     drift = pd.concat(drifts, ignore_index=True) if drifts else \
         pd.DataFrame(columns=list(DRIFT_COLUMNS))
-    key = ["scene", "camera", "objective", "label", "split"]
-    medians = medians.sort_values(key, kind="mergesort").reset_index(drop=True)
-    raw = raw.sort_values(["scene", "order"], kind="mergesort").reset_index(drop=True)
     flagged = flag_drift(drift.astype({"camera": int}) if len(drift) else drift, medians,
                          spread=args.spread, factor=args.factor)
     flagged = flagged.sort_values(["job", "objective"], kind="mergesort").reset_index(drop=True)
-    write_table(medians, args.out_medians, "confirmed_medians")
-    write_table(raw, args.out_raw, "confirm_raw")
-    write_table(flagged, args.out_drift, "drift_summary")
+    write_table(flagged, args.out, "drift_summary")
     n = int(flagged["exceeds_spread"].sum()) if len(flagged) else 0
-    print(f"{len(medians)} confirmed values; {n} of {len(flagged)} drift rows exceed the "
-          f"confirmed spread", file=sys.stderr)
+    print(f"{n} of {len(flagged)} drift rows exceed the confirmed spread", file=sys.stderr)
     return 0
 
 
