@@ -3,6 +3,8 @@ known, checked on what was drawn (the artists' data) and on hand-computed number
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -309,6 +311,33 @@ def test_wall_time_on_nodes_spreads_the_jobs_and_adds_the_evaluation():
     assert estimate.wall_time_on_nodes(table, plan, 100) == pytest.approx(24 + evaluation)
     with pytest.raises(ValueError, match="nodes"):
         estimate.wall_time_on_nodes(table, plan, 0)
+
+
+def test_the_confirmation_is_estimated_from_its_units(tmp_path):
+    probes = [_probe_trace(tmp_path / "a.json", "sponza", "render_time", 2.0, 20, 0.0)]
+    bench = tmp_path / "probe_sponza.tsv"
+    bench.write_text("s\th:m:s\n3.0\t0:00:03\n")
+    off = estimate.PlannedRun(cameras=10, iterations=30, objectives=("render_time", "total_time"),
+                              splits=5, train_fraction=0.8)
+    on = dataclasses.replace(off, confirm_repeats=5, drift_repeats=3)
+    # per camera: the recommended one, and per objective the best and one per predictor in
+    # each of the 5 x 2 / 10 = 1 splits that validate it: 1 + 2 x (1 + 2 x 1) = 7 units;
+    # 7 x 5 repeats x 10 cameras, and two drift probes of 3 repeats
+    assert on.confirmation_samples == 7 * 5 * 10 + 6
+    assert off.confirmation_samples == 0
+    row_on = estimate.estimate_runtime(probes, [bench], on).iloc[0]
+    row_off = estimate.estimate_runtime(probes, [bench], off).iloc[0]
+    assert row_on["confirmation_max_s"] == pytest.approx(356 * 0.1 + 1.0)  # + one job's cost
+    assert row_off["confirmation_max_s"] == 0.0
+    table = estimate.estimate_runtime(probes, [bench], on)
+    assert estimate.wall_time_on_nodes(table, on, 1) == pytest.approx(
+        estimate.wall_time_on_nodes(estimate.estimate_runtime(probes, [bench], off), off, 1)
+        + row_on["confirmation_max_s"])
+    assert "confirmation (5 repeats) at most" in estimate.estimate_markdown(table, on)
+    assert "confirmation" not in estimate.estimate_markdown(
+        estimate.estimate_runtime(probes, [bench], off), off).split("**")[1]
+    with pytest.raises(ValueError, match="confirm_repeats"):
+        dataclasses.replace(off, confirm_repeats=-1)
 
 
 def test_estimate_rejects_a_misnamed_benchmark(tmp_path):

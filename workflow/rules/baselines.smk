@@ -67,12 +67,15 @@ rule runtime_estimate:
         per_job=SEARCH["cameras_per_job"],
         splits=EVALUATION["splits"],
         fraction=EVALUATION["train_fraction"],
+        confirm=CONFIRM["repeats"],
+        drift=CONFIRM["drift_repeats"],
         profile=config["profile"],
     shell:
         "bvhtune estimate --probes {input.probes} --benchmarks {input.benchmarks}"
         " --cameras {params.cameras} --iterations {params.iterations}"
         " --objectives {params.objectives} --cameras-per-job {params.per_job}"
         " --splits {params.splits} --train-fraction {params.fraction}"
+        " --confirm-repeats {params.confirm} --drift-repeats {params.drift}"
         " --profile {params.profile} --out {output} 2> {log}"
 
 

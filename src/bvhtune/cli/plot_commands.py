@@ -185,7 +185,8 @@ def estimate(args) -> int:
 
     plan = PlannedRun(cameras=args.cameras, iterations=args.iterations,
                       objectives=tuple(args.objectives), cameras_per_job=args.cameras_per_job,
-                      splits=args.splits, train_fraction=args.train_fraction)
+                      splits=args.splits, train_fraction=args.train_fraction,
+                      confirm_repeats=args.confirm_repeats, drift_repeats=args.drift_repeats)
     table = estimate_runtime(args.probes, args.benchmarks, plan)
     text = estimate_markdown(table, plan, profile=args.profile)
     write_text_atomic(args.out, text + "\n")
@@ -284,6 +285,10 @@ def register(subparsers) -> None:
     p.add_argument("--cameras-per-job", type=arguments.positive_int, default=10)
     p.add_argument("--splits", type=arguments.positive_int, default=15)
     p.add_argument("--train-fraction", type=arguments.open_fraction, default=0.8)
+    p.add_argument("--confirm-repeats", type=arguments.non_negative_int, default=0,
+                   help="confirm.repeats: the confirmation's repeats (default 0: not estimated)")
+    p.add_argument("--drift-repeats", type=arguments.non_negative_int, default=3,
+                   help="confirm.drift_repeats: each drift probe's repeats (default 3)")
     p.add_argument("--profile", default="")
     p.add_argument("--out", required=True, type=Path, help="markdown file to write")
     p.set_defaults(func=estimate)

@@ -21,7 +21,13 @@ and multiplies them out to the planned run (:class:`PlannedRun`):
 * one job per chunk of ``cameras_per_job`` cameras, each paying ``job_s``;
 * the evaluation: at most one fresh measurement per prediction (splits × 2 predictors ×
   objectives × validation cameras); most predictions are found in the traces or the cache,
-  so this is an upper bound.
+  so this is an upper bound;
+* the confirmation (issue 15, ``confirm.repeats`` R > 0): R repeats of every distinct
+  configuration of a camera (:mod:`bvhtune.evaluate.confirm`), at most the recommended one,
+  and per objective the search's best and one per predictor and split in which the camera
+  is a validation camera: ``1 + objectives × (1 + predictors × splits × v / c)`` units per
+  camera on average (v validation cameras of c), plus the job's two drift probes.  Distinct
+  objectives and predictors often agree, so this too is an upper bound.
 
 On a cluster (README, "On a cluster") ``--resources timing=N`` lets N measuring jobs run at
 once, one per identical node. :func:`wall_time_on_nodes` spreads the baselines' jobs over N
@@ -67,12 +73,20 @@ class PlannedRun:
     splits: int = 15
     train_fraction: float = 0.8
     predictors: int = 2
+    #: confirm.repeats (0: the confirmation is off) and confirm.drift_repeats
+    confirm_repeats: int = 0
+    drift_repeats: int = 3
 
     def __post_init__(self):
         for name in ("cameras", "iterations", "cameras_per_job", "splits", "predictors"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"planned run: {name} must be a positive integer, got {value!r}")
+        for name in ("confirm_repeats", "drift_repeats"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"planned run: {name} must be a non-negative integer, "
+                                 f"got {value!r}")
         if not self.objectives:
             raise ValueError("planned run: at least one objective is needed")
         if not 0.0 < float(self.train_fraction) < 1.0:
@@ -86,6 +100,16 @@ class PlannedRun:
     @property
     def jobs_per_scene(self) -> int:
         return math.ceil(self.cameras / self.cameras_per_job)
+
+    @property
+    def confirmation_samples(self) -> int:
+        """Most fresh measurements of one scene's confirmation job (module docstring)."""
+        if not self.confirm_repeats:
+            return 0
+        predictions = self.predictors * self.splits * self.validation_cameras / self.cameras
+        units = 1 + len(self.objectives) * (1 + predictions)
+        probes = 2 * self.drift_repeats  # one measurement serves every objective
+        return math.ceil(self.cameras * units * self.confirm_repeats) + probes
 
 
 def fresh_samples_per_camera(iterations: int, objectives: int) -> int:
@@ -158,6 +182,8 @@ def estimate_runtime(probes: Sequence[str | os.PathLike],
             "jobs": plan.jobs_per_scene,
             "baseline_s": baseline_s,
             "evaluation_max_s": predictions * sample_s,
+            "confirmation_max_s": plan.confirmation_samples * sample_s
+            + (job_s if plan.confirm_repeats else 0.0),
         })
     return pd.DataFrame(rows)
 
@@ -175,15 +201,26 @@ def job_durations(table: pd.DataFrame, plan: PlannedRun) -> list[float]:
 
 
 def wall_time_on_nodes(table: pd.DataFrame, plan: PlannedRun, nodes: int) -> float:
-    """Estimated wall seconds of baselines + evaluation with ``nodes`` identical nodes
-    measuring at once: the jobs assigned longest first to the node that frees up first."""
+    """Estimated wall seconds of baselines + evaluation + confirmation with ``nodes``
+    identical nodes measuring at once: the jobs assigned longest first to the node that
+    frees up first (the baselines' jobs, then the confirmation's one job per scene)."""
     if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 1:
         raise ValueError(f"nodes must be a positive integer, got {nodes!r}")
     jobs = sorted(job_durations(table, plan), reverse=True)
     busy = [0.0] * min(nodes, max(len(jobs), 1))
     for seconds in jobs:
         busy[busy.index(min(busy))] += seconds
-    return max(busy) + float(table["evaluation_max_s"].sum())
+    return max(busy) + float(table["evaluation_max_s"].sum()) + _confirmation_on_nodes(table, nodes)
+
+
+def _confirmation_on_nodes(table: pd.DataFrame, nodes: int) -> float:
+    """The confirmation's wall time with ``nodes`` nodes: one job per scene, longest first."""
+    if "confirmation_max_s" not in table:
+        return 0.0
+    busy = [0.0] * min(nodes, max(len(table), 1))
+    for seconds in sorted(table["confirmation_max_s"], reverse=True):
+        busy[busy.index(min(busy))] += float(seconds)
+    return max(busy)
 
 
 def _duration(seconds: float) -> str:
@@ -203,24 +240,32 @@ def estimate_markdown(table: pd.DataFrame, plan: PlannedRun, profile: str = "") 
     """The estimate as the markdown the workflow prints and keeps."""
     baseline = float(table["baseline_s"].sum())
     evaluation = float(table["evaluation_max_s"].sum())
+    confirmation = float(table["confirmation_max_s"].sum())
+    confirming = plan.confirm_repeats > 0
     lines = [f"# Run-time estimate{': profile ' + profile if profile else ''}", "",
              f"{len(table)} scenes x {plan.cameras} cameras x {len(plan.objectives)} objectives "
              f"({', '.join(plan.objectives)}) x {plan.iterations} iterations; "
              f"{plan.splits} splits, {plan.validation_cameras} validation cameras per scene.",
              "",
              "| scene | probe samples | median build+render | per sample | per job | "
-             "fresh samples | jobs | baselines | evaluation (at most) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "fresh samples | jobs | baselines | evaluation (at most) |"
+             + (" confirmation (at most) |" if confirming else ""),
+             "|---|---|---|---|---|---|---|---|---|" + ("---|" if confirming else "")]
     for r in table.to_dict("records"):
         lines.append(
             f"| {r['scene']} | {r['probe_samples'] or 'cached'} "
             f"| {1e3 * r['median_build_render_s']:.1f} ms "
             f"| {1e3 * r['sample_s']:.1f} ms | {r['job_s']:.1f} s | {r['fresh_samples']} "
-            f"| {r['jobs']} | {_duration(r['baseline_s'])} | {_duration(r['evaluation_max_s'])} |")
+            f"| {r['jobs']} | {_duration(r['baseline_s'])} | {_duration(r['evaluation_max_s'])} |"
+            + (f" {_duration(r['confirmation_max_s'])} |" if confirming else ""))
     lines += ["",
               f"**Estimated: baselines {_duration(baseline)}, evaluation at most "
-              f"{_duration(evaluation)}; total at most {_duration(baseline + evaluation)}** "
-              f"(plus a minute or so for tables and figures).", "",
+              f"{_duration(evaluation)}"
+              + (f", confirmation ({plan.confirm_repeats} repeats) at most "
+                 f"{_duration(confirmation)}" if confirming else "")
+              + f"; total at most {_duration(baseline + evaluation + confirmation)}** "
+              f"(plus a minute or so for tables and figures; the sensitivity and trade-off "
+              f"studies are not estimated).", "",
               f"On N identical nodes (`--resources timing=N`, README \"On a cluster\"; "
               f"{len(job_durations(table, plan))} baseline jobs, and more nodes than jobs "
               f"help nothing): "
@@ -231,5 +276,7 @@ def estimate_markdown(table: pd.DataFrame, plan: PlannedRun, profile: str = "") 
               "probe found every sample in the measurement cache (\"cached\"), the mean "
               "measured build + render time.  Per job: "
               "start-up, scene loading and JIT warm-up.  The evaluation bound assumes every "
-              "prediction needs a fresh measurement; most come from the traces or the cache."]
+              "prediction needs a fresh measurement; most come from the traces or the cache."
+              + ("  The confirmation bound counts one unit per label, objective and split; "
+                 "labels that agree share one." if confirming else "")]
     return "\n".join(lines)
