@@ -329,9 +329,15 @@ def test_tradeoff_commands_end_to_end(baseline, tmp_path, capsys):
     cameras_path = str(b.out / "{scene}_cameras.csv")
     rendering = ["--traces", traces, "--scene-path", scene_path, "--cameras-path", cameras_path]
     rbf = ["--rbf-features", "12", "--epochs", "3"]
+    # without a camera table the evaluation's drift probe has no camera: refused up front
+    assert main(["evaluate", "--traces", traces, "--drift", str(out / "no.csv"),
+                 "--out", str(out / "no")]) == 2
+    assert "--drift needs --cameras-path" in capsys.readouterr().err
+    assert not (out / "no.csv").exists()
     assert main(["evaluate", *rendering, "--splits", "2", "--train-fraction", "0.75",
                  "--objectives", "render_time", "--cache", str(b.out / "cache"), *rbf,
-                 "--out", str(out / "evaluation")]) == 0
+                 "--out", str(out / "evaluation"),
+                 "--drift", str(out / "drift" / "evaluate.csv"), "--drift-repeats", "1"]) == 0
     assert main(["tradeoff", "hybrid-run", *rendering, "--cache", str(b.out / "cache"),
                  "--objectives", "render_time", "--epsilons", "0", "1", "--predictors",
                  "nearest", *rbf, "--out", str(out / "t"),
@@ -350,14 +356,17 @@ def test_tradeoff_commands_end_to_end(baseline, tmp_path, capsys):
                  "--drift-repeats", "1"]) == 0
     t = out / "t"
     # issue 15: each measuring study's drift (a study that rendered nothing has none)
-    for name, job in (("hybrid", "tradeoff_hybrid_run"), ("model_size", "tradeoff_model_size"),
-                      ("repeats", "tradeoff_repeats")):
+    for name, job in (("evaluate", "evaluate"), ("hybrid", "tradeoff_hybrid_run"),
+                      ("model_size", "tradeoff_model_size"), ("repeats", "tradeoff_repeats")):
         drift = pd.read_csv(out / "drift" / f"{name}.csv")
         assert set(drift["job"]) <= {job}, name
         if len(drift):
             assert list(drift["objective"]) == ["render_time"], name
             assert set(drift["camera"]) == {0} and set(drift["scene"]) <= set(SCENES), name
     assert len(pd.read_csv(out / "drift" / "repeats.csv")) == 1  # it always measures
+    # the evaluation probes only when it renders a prediction
+    meta = json.loads((out / "evaluation" / "evaluation.json").read_text())
+    assert len(pd.read_csv(out / "drift" / "evaluate.csv")) == (1 if meta["rendered"] else 0)
     frontier = pd.read_csv(t / "frontier_summary.csv")
     caps = set(frontier.loc[frontier["strategy"] == "search", "iterations"])
     assert caps == {5, ITERATIONS}  # 80 exceeds the searches' 12 iterations

@@ -89,13 +89,15 @@ if CONFIRMING:
         input:
             medians=artifact_path("confirmed_medians"),
             # every timing job's drift table (a function: the sensitivity and trade-off
-            # stages' switches are defined by later rule files): the tune and confirmation
-            # jobs, the probes once their rule writes one, the trade studies, Morris and
+            # stages' switches are defined by later rule files): the tune, evaluate and
+            # confirmation jobs, the probes once their rule writes one, the trade studies, Morris and
             # the reduced searches, and the trade-off studies that measure
             drift=lambda wildcards: [
                 drift_file(job)
                 for job in [
                     *tune_jobs(),
+                    "evaluate",
+                    *[f"evaluate_{reading}" for reading in OTHER_NORMALISATIONS],
                     *[f"confirm_{scene}" for scene in SCENES],
                     *(
                         [f"probe_{scene}" for scene in SCENES]

@@ -8,7 +8,9 @@
 # readings of the camera range (evaluation.camera_normalisations; docs/predictors.md):
 # same splits, seeds and models, the states normalised again from the indicator tables'
 # raw columns.  Predictions no search or earlier evaluation measured are rendered (timing
-# jobs); summary.md reports each.
+# jobs); summary.md reports each.  Each evaluate job measures its drift (issue 15): the
+# first scene it renders a prediction of, camera 0's recommended configuration, at its start
+# and end (an empty table when every prediction came from the traces or the cache).
 
 
 wildcard_constraints:
@@ -41,6 +43,7 @@ EVALUATE_PARAMS = dict(
         else ""
     ),
     ridge=EVALUATION["ridge_alpha"],
+    drift_repeats=CONFIRM["drift_repeats"],
 )
 
 
@@ -50,6 +53,7 @@ rule evaluate:
         **EVALUATE_INPUT,
     output:
         stage_tables("evaluate"),
+        drift=drift_file("evaluate"),
     log:
         f"{RESULTS}/logs/evaluate.log",
     benchmark:
@@ -63,24 +67,28 @@ rule evaluate:
     params:
         **EVALUATE_PARAMS,
         reading="",  # the states as the indicators stage wrote them (the profile's reading)
+        job="evaluate",
     shell:
         "bvhtune evaluate --traces {input.traces} --objectives {params.objectives}"
         " --splits {params.splits} --train-fraction {params.fraction} --seed {params.seed}"
         " --scene-path '{params.scene_path}' --cameras-path '{params.cameras_path}'"
         " --indicators '{params.indicators_path}' {params.reading}"
         " --cache {params.cache} {params.rbf} {params.also_step}"
-        " --ridge-alpha {params.ridge} --out {params.out} > {log} 2>&1"
+        " --ridge-alpha {params.ridge} --drift {output.drift} --job {params.job}"
+        " --drift-repeats {params.drift_repeats} --out {params.out} > {log} 2>&1"
 
 
 use rule evaluate as evaluate_normalisation with:
     output:
         stage_tables("evaluate", normalisation_dir("{reading}")),
+        drift=drift_file("evaluate_{reading}"),
     log:
         f"{RESULTS}/logs/evaluate_{{reading}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/evaluate-{{reading}}.tsv"
     params:
         reading=lambda wildcards: f"--camera-normalisation {wildcards.reading}",
+        job=lambda wildcards: f"evaluate_{wildcards.reading}",
 
 
 #: the bootstrap intervals' options of `bvhtune metrics` (config intervals)

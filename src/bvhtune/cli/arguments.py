@@ -145,6 +145,25 @@ def add_drift_arguments(p, job: str | None = None, job_option: bool = True) -> N
                             f"{job if job is not None else '--writer'})")
 
 
+def drift_sessions(args, objectives, camera_index, cameras=None):
+    """The :class:`~bvhtune.tune.drift.DriftSessions` of a timing job given ``--drift``
+    (:func:`add_drift_arguments`), else None: its session factory.  ``cameras(scene_name)``:
+    the scene's camera list (default: ``--cameras``'s); ``camera_index`` as in
+    DriftSessions.  The rows are named by ``--job``, else by ``--writer``."""
+    if args.drift is None:
+        return None
+    from bvhtune.tune.drift import DriftSessions
+
+    if cameras is None:
+        from bvhtune.scene.cameras import read_cameras
+
+        table = read_cameras(args.cameras)
+        cameras = lambda _scene: table  # noqa: E731
+    return DriftSessions(job=getattr(args, "job", None) or args.writer, cameras=cameras,
+                         camera_index=camera_index, objectives=objectives,
+                         repeats=args.drift_repeats)
+
+
 def add_rbf_arguments(p) -> None:
     """The RBF model's options (§4.2) with the defaults of ``RBFGreedyGQ().get_params()``,
     and ``--step`` (how the Greedy-GQ step is kept stable)."""

@@ -63,6 +63,7 @@ def register(subparsers) -> None:
                         "rule (predictor rbf_<rule>, e.g. rbf_bounded: the paper's constant α "
                         "wherever it is stable)")
     arguments.add_ridge_argument(p)
+    arguments.add_drift_arguments(p, "evaluate")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=run_evaluate)
 
@@ -142,6 +143,25 @@ def _restate(traces, paths, camera_normalisation):
     return pd.concat(parts).sort_index(), used.pop()
 
 
+def traces_drift(args, settings, traces):
+    """The :class:`~bvhtune.tune.drift.DriftSessions` of a job that renders predictions of
+    the traces' scenes (``--drift``), else None: the first session made (the first scene
+    that needs a render) probes camera 0, the start of that scene's path, for the job's
+    objectives (``--objectives``, default the traces').  A job that finds every prediction
+    in the traces or the cache renders nothing and writes an empty drift table."""
+    if args.drift is None:
+        return None
+    if args.cameras_path is None:
+        raise UserError("--drift needs --cameras-path: the drift probe renders camera 0 of the "
+                        "first scene measured")
+    from bvhtune.scene.cameras import read_cameras
+
+    paths = scene_paths(args.cameras_path, sorted(settings))
+    objectives = args.objectives or sorted(set(traces["objective"].astype(str)))
+    return arguments.drift_sessions(args, objectives, 0,
+                                    cameras=lambda name: read_cameras(paths[name]))
+
+
 def run_evaluate(args) -> int:
     from bvhtune.evaluate.measure import CachedRenderMeasure, trace_settings
     from bvhtune.evaluate.protocol import load_traces, make_splits, run_protocol
@@ -155,8 +175,9 @@ def run_evaluate(args) -> int:
     def paths_for(pattern):
         return scene_paths(pattern, scenes)
 
+    drift = traces_drift(args, settings, traces)
     measure = CachedRenderMeasure(paths_for(args.scene_path), paths_for(args.cameras_path),
-                                  settings, arguments.default_cache(args))
+                                  settings, arguments.default_cache(args), session_factory=drift)
     camera_normalisation = None
     if args.indicators is not None:
         traces, camera_normalisation = _restate(traces, paths_for(args.indicators),
@@ -178,6 +199,8 @@ def run_evaluate(args) -> int:
                               progress=lambda msg: print(msg, file=sys.stderr))
     finally:
         measure.close()
+    if drift is not None:
+        drift.write(args.drift)
 
     out = args.out
     for name, table in (("splits", result.splits), ("predictions", result.predictions),

@@ -179,24 +179,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run_plot)
 
 
-def drift_sessions(args, objectives, camera_index, cameras=None):
-    """The :class:`~bvhtune.tune.drift.DriftSessions` of a timing job with ``--drift``,
-    else None.  ``cameras(scene_name)``: the scene's camera list (default: ``--cameras``'s);
-    ``camera_index`` as in DriftSessions."""
-    if args.drift is None:
-        return None
-    from bvhtune.tune.drift import DriftSessions
-
-    if cameras is None:
-        from bvhtune.scene.cameras import read_cameras
-
-        table = read_cameras(args.cameras)
-        cameras = lambda _scene: table  # noqa: E731
-    return DriftSessions(job=args.job or args.writer, cameras=cameras,
-                         camera_index=camera_index, objectives=objectives,
-                         repeats=args.drift_repeats)
-
-
 def _scene_options(p) -> None:
     p.add_argument("--scene", required=True, type=Path, help="scene file (YAML)")
     p.add_argument("--cameras", required=True, type=Path, help="camera table (CSV)")
@@ -252,7 +234,7 @@ def run_morris(args: argparse.Namespace) -> int:
     settings = _settings(args)
     where = path_cameras(_path_length(args.cameras), args.position or POSITIONS)
     selected = sorted(set(where.values()))
-    drift = drift_sessions(args, _objectives(args), selected[0])
+    drift = arguments.drift_sessions(args, _objectives(args), selected[0])
     samples, analysis = morris(args.scene, args.cameras,
                                cameras=selected,
                                trajectories=_default(args.trajectories, "tune.sensitivity",
@@ -374,7 +356,7 @@ def run_reduced_searches(args: argparse.Namespace) -> int:
     ranking = _read_ranking(args.ranking, name, objectives)
     if args.rbf_predictions is not None and args.traces is None:
         raise UserError("--rbf-predictions needs --traces (the RBF model's training samples)")
-    sessions = drift_sessions(args, objectives, args.camera[0]) or _OneSession()
+    sessions = arguments.drift_sessions(args, objectives, args.camera[0]) or _OneSession()
     written = run_reduced(args.scene, args.cameras, args.out, ranking, cameras=args.camera,
                           iterations=args.iterations, seed=args.seed, settings=settings,
                           cache_dir=args.cache, writer=args.writer,

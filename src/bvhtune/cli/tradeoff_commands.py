@@ -38,11 +38,10 @@ import sys
 from pathlib import Path
 
 from bvhtune.cli.evaluate_commands import (_load_traces, _tables, _traces_text, _versions,
-                                           scene_paths)
+                                           scene_paths, traces_drift)
 from bvhtune.cli.main import UserError
 from bvhtune.contracts import artifact
 from bvhtune.cli import arguments
-from bvhtune.cli.sensitivity_commands import drift_sessions
 
 
 def _file(name: str) -> str:
@@ -203,20 +202,6 @@ def _load(args):
     return traces, recommended, trace_settings(paths)
 
 
-def _drift(args, settings, traces):
-    """The study's :class:`~bvhtune.tune.drift.DriftSessions` (``--drift``), else None: the
-    first session made (its scene's) probes camera 0, the start of that scene's path, for
-    the study's objectives (default: the traces')."""
-    if args.drift is None:
-        return None
-    from bvhtune.scene.cameras import read_cameras
-
-    paths = (scene_paths(args.cameras_path, sorted(settings))
-             if args.cameras_path is not None else {})
-    objectives = args.objectives or sorted(set(traces["objective"].astype(str)))
-    return drift_sessions(args, objectives, 0, cameras=lambda name: read_cameras(paths[name]))
-
-
 def _write_drift(args, drift) -> None:
     if drift is not None:
         drift.write(args.drift)
@@ -301,7 +286,7 @@ def run_hybrid(args) -> int:
     from bvhtune.evaluate.tradeoff.hybrid_run import run_hybrid_paths, summarise_hybrid_run
 
     traces, recommended, settings = _load(args)
-    drift = _drift(args, settings, traces)
+    drift = traces_drift(args, settings, traces)
     measure = _cached_measure(args, settings, drift)
     environment_before = _environment()
     try:
@@ -332,7 +317,7 @@ def run_model_size_command(args) -> int:
 
     traces, recommended, settings = _load(args)
     splits = read_table(args.splits, "splits")
-    drift = _drift(args, settings, traces)
+    drift = traces_drift(args, settings, traces)
     measure = _cached_measure(args, settings, drift)
     environment_before = _environment()
     try:
@@ -402,7 +387,7 @@ def run_repeats(args) -> int:
 
     traces, _, settings = _load(args)
     scenes = sorted(settings)
-    drift = _drift(args, settings, traces)
+    drift = traces_drift(args, settings, traces)
     measure = _SessionMeasure(scene_paths(args.scene_path, scenes),
                               scene_paths(args.cameras_path, scenes), settings, drift)
     environment_before = _environment()

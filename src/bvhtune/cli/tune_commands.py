@@ -95,17 +95,18 @@ def run_tune(args: argparse.Namespace) -> int:
         detail=detail,
     )
     objectives = tuple(args.objective or PAPER_OBJECTIVES)
-    drift = _DriftProbes(args, settings, objectives) if args.drift is not None else None
+    # the job's drift: the first session made (before its first search) starts the probe
+    drift = arguments.drift_sessions(args, objectives, (args.camera or [0])[0])
     result = run_baseline(
         args.scene, args.cameras, args.out,
         objectives=objectives,
         cameras=args.camera, iterations=args.iterations, seed=args.seed,
         settings=settings, cache_dir=args.cache, writer=args.writer,
         remeasure_repeats=args.remeasure_repeats,
-        session_factory=None if drift is None else drift.session,
+        session_factory=drift,
     )
     if drift is not None:
-        drift.write()
+        drift.write(args.drift)
     if args.json:
         from bvhtune.tune.store import _json_safe  # NaN/inf -> None: standard JSON
 
@@ -125,42 +126,6 @@ def run_tune(args: argparse.Namespace) -> int:
     if fraction is not None:
         print(f"tuner overhead: {100 * fraction:.3f}% of the measured iteration time")
     return 0
-
-
-class _DriftProbes:
-    """The tune job's drift (bvhtune.tune.drift): a :class:`~bvhtune.tune.drift.DriftMonitor`
-    entered when the job's render session is made (before its first search, on its first
-    camera) and left after its last search.  A job that replays everything from the cache or
-    from existing trace files makes no session and measures no drift: its table is empty."""
-
-    def __init__(self, args, settings, objectives):
-        self.args, self.settings, self.objectives = args, settings, objectives
-        self.session = self._make
-        self.monitor = None
-
-    def _make(self, scene, settings):
-        from bvhtune.scene.cameras import read_cameras
-        from bvhtune.tune.drift import DriftMonitor
-
-        session = settings.session(scene)
-        first = (self.args.camera or [0])[0]
-        self.monitor = DriftMonitor(session, read_cameras(self.args.cameras)[first],
-                                    job=self.args.writer, scene=scene.name, camera_index=first,
-                                    objectives=self.objectives, repeats=self.args.drift_repeats,
-                                    frame=settings.frame).__enter__()
-        return session
-
-    def write(self) -> None:
-        import pandas as pd
-
-        from bvhtune.contracts import write_table
-        from bvhtune.tune.drift import DRIFT_COLUMNS
-
-        table = pd.DataFrame(columns=list(DRIFT_COLUMNS))
-        if self.monitor is not None:
-            self.monitor.__exit__(None, None, None)
-            table = self.monitor.table
-        write_table(table, self.args.drift, "drift")
 
 
 def run_collect(args: argparse.Namespace) -> int:
