@@ -255,7 +255,7 @@ def test_summary_records_machine_and_versions():
 
 
 # -- estimate -------------------------------------------------------------------------------
-def _probe_trace(path, scene, objective, wall, fresh, tuner):
+def _probe_trace(path, scene, objective, wall, fresh, tuner, compile_s=0.0):
     row = {"iteration": 0, "feasible": True, "measured": True, "build_s": 0.03,
            "render_s": 0.05}
     write_trace(path, {"scene": scene, "camera": 0, "objective": objective,
@@ -263,7 +263,7 @@ def _probe_trace(path, scene, objective, wall, fresh, tuner):
                        "recommended": {**row, "iteration": -1}, "rows": [row],
                        "best": {"iteration": 0, "value": 0.05, "config": None},
                        "overhead": {"measure_wall_s": wall, "fresh_measurements": fresh,
-                                    "tuner_s": tuner}})
+                                    "tuner_s": tuner, "jit_compile_s": compile_s}})
     return path
 
 
@@ -311,6 +311,40 @@ def test_wall_time_on_nodes_spreads_the_jobs_and_adds_the_evaluation():
     assert estimate.wall_time_on_nodes(table, plan, 100) == pytest.approx(24 + evaluation)
     with pytest.raises(ValueError, match="nodes"):
         estimate.wall_time_on_nodes(table, plan, 0)
+
+
+def test_the_jit_compile_is_reported_once_not_per_job(tmp_path):
+    """The first probe after an install compiles the kernels: 70 s of its job's 75 s."""
+    plan = estimate.PlannedRun(cameras=10, iterations=30, objectives=("render_time",),
+                               cameras_per_job=5)
+    probes, benches = [], []
+    for scene, compile_s in (("sponza", 70.0), ("car", 0.0)):
+        probes.append(_probe_trace(tmp_path / f"{scene}.json", scene, "render_time", 2.0, 20,
+                                   0.5, compile_s))
+        benches.append(tmp_path / f"probe_{scene}.tsv")
+        benches[-1].write_text(f"s\th:m:s\n{2.5 + 2.5 + compile_s}\t0:01:15\n")
+    table = estimate.estimate_runtime(probes, benches, plan).set_index("scene")
+    assert table.loc["sponza", "job_s"] == pytest.approx(2.5)  # 75 - 2 - 0.5 - 70
+    assert table.loc["car", "job_s"] == pytest.approx(2.5)
+    assert table.loc["sponza", "baseline_s"] == pytest.approx(table.loc["car", "baseline_s"])
+    text = estimate.estimate_markdown(table.reset_index(), plan)
+    assert "1 min 10 s in the probe of sponza" in text and "probe of car" not in text
+
+
+def test_compile_seconds_count_the_outermost_compiles():
+    from numba.core.event import Event, EventStatus
+
+    from bvhtune.render.session import compile_seconds
+
+    def ev(status):
+        return Event("numba:compile", status)
+
+    start, end = EventStatus.START, EventStatus.END
+    # a kernel compiling a callee (nested), then another kernel
+    events = [(10.0, ev(start)), (10.5, ev(start)), (11.0, ev(end)), (12.0, ev(end)),
+              (20.0, ev(start)), (20.25, ev(end))]
+    assert compile_seconds(events) == pytest.approx(2.25)
+    assert compile_seconds([]) == 0.0
 
 
 def test_the_confirmation_is_estimated_from_its_units(tmp_path):

@@ -70,6 +70,10 @@ def test_tune_twice_with_one_seed_gives_identical_traces(inputs, tmp_path, capsy
         assert min(r["value"] for r in t1["rows"] if r["feasible"]) == r1["best_value"]
     # the tuner's overhead is measured and reported (not asserted on: a timing)
     assert one["overhead"]["iteration_s"] > 0 and one["overhead"]["fraction"] is not None
+    # the session's JIT compile is recorded once per job, on its first trace (a structural
+    # fact; its value depends on numba's cache)
+    compiles = [read_trace(r["trace"])["overhead"]["jit_compile_s"] for r in one["cameras"]]
+    assert compiles[0] >= 0 and compiles[1:] == [0.0] * (len(compiles) - 1)
 
 
 def test_resume_and_collect(inputs, tmp_path, capsys):

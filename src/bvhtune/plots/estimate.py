@@ -10,7 +10,12 @@ takes, per scene:
 * ``sample_s`` — the wall time of one fresh measurement (BVH build + one frame + the
   session's bookkeeping): the probe's ``measure_wall_s / fresh_measurements``;
 * ``job_s`` — the fixed cost of one job: start-up, scene loading, JIT warm-up (the job's
-  wall time minus its measurements and the tuner's own time).
+  wall time minus its measurements, the tuner's own time and the JIT compile).
+* ``compile_s`` — the seconds the probe's render session spent compiling kernels that
+  numba's cache did not hold (``jit_compile_s`` of its traces,
+  :func:`bvhtune.render.session.compile_seconds`).  The first job after an install pays
+  it, once: counted per job it would add minutes per scene to the first probe's scene.
+  It has been paid by the time the estimate is printed, so it is reported, not added.
 
 and multiplies them out to the planned run (:class:`PlannedRun`):
 
@@ -146,8 +151,9 @@ def estimate_runtime(probes: Sequence[str | os.PathLike],
         scene = str(trace["scene"])
         overhead = trace.get("overhead") or {}
         s = per_scene.setdefault(scene, {"wall": 0.0, "fresh": 0, "tuner": 0.0, "frames": [],
-                                         "cached_frames": []})
+                                         "cached_frames": [], "compile": 0.0})
         s["wall"] += float(overhead.get("measure_wall_s", 0.0))
+        s["compile"] += float(overhead.get("jit_compile_s", 0.0))
         s["fresh"] += int(overhead.get("fresh_measurements", 0))
         s["tuner"] += float(overhead.get("tuner_s", 0.0))
         for row in [trace["recommended"], *trace["rows"]]:
@@ -167,7 +173,7 @@ def estimate_runtime(probes: Sequence[str | os.PathLike],
         else:
             raise ValueError(f"the probe of scene {scene!r} holds no feasible measurement")
         frames = s["frames"] or s["cached_frames"]
-        job_s = max(job_wall.get(scene, 0.0) - s["wall"] - s["tuner"], 0.0)
+        job_s = max(job_wall.get(scene, 0.0) - s["wall"] - s["tuner"] - s["compile"], 0.0)
         baseline_s = plan.cameras * samples * sample_s + plan.jobs_per_scene * job_s
         predictions = plan.splits * plan.predictors * len(plan.objectives) * \
             plan.validation_cameras
@@ -178,6 +184,7 @@ def estimate_runtime(probes: Sequence[str | os.PathLike],
             "median_build_render_s": statistics.median(frames),
             "sample_s": sample_s,
             "job_s": job_s,
+            "compile_s": s["compile"],
             "fresh_samples": plan.cameras * samples,
             "jobs": plan.jobs_per_scene,
             "baseline_s": baseline_s,
@@ -242,6 +249,7 @@ def estimate_markdown(table: pd.DataFrame, plan: PlannedRun, profile: str = "") 
     evaluation = float(table["evaluation_max_s"].sum())
     confirmation = float(table["confirmation_max_s"].sum())
     confirming = plan.confirm_repeats > 0
+    compiled = table[table["compile_s"] > 0] if "compile_s" in table else table.iloc[:0]
     lines = [f"# Run-time estimate{': profile ' + profile if profile else ''}", "",
              f"{len(table)} scenes x {plan.cameras} cameras x {len(plan.objectives)} objectives "
              f"({', '.join(plan.objectives)}) x {plan.iterations} iterations; "
@@ -277,6 +285,9 @@ def estimate_markdown(table: pd.DataFrame, plan: PlannedRun, profile: str = "") 
               "measured build + render time.  Per job: "
               "start-up, scene loading and JIT warm-up.  The evaluation bound assumes every "
               "prediction needs a fresh measurement; most come from the traces or the cache."
+              + ("  The JIT compile (paid once per install, already paid): "
+                 + ", ".join(f"{_duration(r['compile_s'])} in the probe of {r['scene']}"
+                             for r in compiled.to_dict("records")) + "." if len(compiled) else "")
               + ("  The confirmation bound counts one unit per label, objective and split; "
                  "labels that agree share one." if confirming else "")]
     return "\n".join(lines)

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
+from numba.core import event as numba_event
 
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
@@ -62,6 +63,23 @@ _WARMUP_TRIANGLES = 64
 _WARMUP_CONFIGS = (BuildConfig(quality=1, branchingFactor=8),
                    BuildConfig(quality=3, branchingFactor=4, static=True),
                    BuildConfig(compact=True, robust=True, maxLeafSize=4))
+
+
+def compile_seconds(events) -> float:
+    """Wall seconds inside the outermost ``numba:compile`` events of a recorder's buffer
+    (``(timestamp, Event)`` pairs): a kernel compiling its callees is counted once.  A kernel
+    loaded from numba's cache broadcasts no such event."""
+    depth, start, total = 0, 0.0, 0.0
+    for timestamp, event in events:
+        if event.is_start:
+            if depth == 0:
+                start = timestamp
+            depth += 1
+        elif event.is_end and depth > 0:
+            depth -= 1
+            if depth == 0:
+                total += timestamp - start
+    return total
 
 
 @dataclass(frozen=True)
@@ -182,7 +200,13 @@ class RenderSession:
         #: the image of the last frame rendered by :meth:`measure` (float64 (H, W, 3))
         self.last_image = None
         self.last_alpha = (0, 0)
-        self._warm_up()
+        # the warm-up compiles what numba's cache does not hold yet: a cost paid once per
+        # install, by whichever job runs first, which the run-time estimate must not count
+        # per job (bvhtune.plots.estimate)
+        with numba_event.install_recorder("numba:compile") as compiled:
+            self._warm_up()
+        #: seconds the warm-up spent compiling kernels (0 when numba's cache held them all)
+        self.compile_s = compile_seconds(compiled.buffer)
 
     # ----------------------------------------------------------------- internals
     def _use_threads(self) -> None:

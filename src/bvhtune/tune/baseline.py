@@ -407,7 +407,7 @@ def run_baseline(
             raise ValueError(f"camera {k} is not in {cameras_path} (it has cameras 0..{len(all_cameras) - 1})")
     out = Path(out)
     store = MeasurementStore(out / "cache" if cache_dir is None else cache_dir, writer=writer)
-    session = None
+    session, compile_s = None, 0.0
     results = []
     totals = {"tuner_s": 0.0, "tuner_cpu_s": 0.0, "storage_s": 0.0, "iteration_s": 0.0}
     try:
@@ -434,6 +434,9 @@ def run_baseline(
                     continue
                 if session is None:
                     session = _make_session(session_factory, scene, settings)
+                    # the JIT compile of the session's warm-up, recorded on the job's first
+                    # new trace (the estimate counts it once, not per job)
+                    compile_s = float(getattr(session, "compile_s", 0.0))
                 if indicators is None:
                     indicators = camera_indicators(scene, camera)
                 measure = _camera_measure(session, camera, settings)
@@ -442,6 +445,7 @@ def run_baseline(
                     store=store, scene=scene.name, camera=k, settings=settings,
                     indicators=indicators, remeasure_repeats=remeasure_repeats,
                 )
+                trace["overhead"]["jit_compile_s"], compile_s = compile_s, 0.0
                 t0 = time.perf_counter()
                 write_trace(path, trace)
                 storage = time.perf_counter() - t0
