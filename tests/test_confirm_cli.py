@@ -9,6 +9,8 @@ confirmed metrics equal to the single-measurement ones.
 
 from __future__ import annotations
 
+import json
+
 import pandas as pd
 import pytest
 
@@ -82,6 +84,12 @@ def test_every_candidate_is_confirmed_exactly(run):
     raw = pd.read_csv(run / "confirm" / "raw.csv")
     units = raw.drop_duplicates(["scene", "camera", "config_key"])
     assert len(units) < len(candidates)
+    # each job's record counts those units, whose repeats are its measurements
+    for name in SCENES:
+        meta = json.loads((run / "confirm" / name / "confirm.json").read_text())
+        mine = raw[raw["scene"] == name]
+        assert meta["units"] == len(units[units["scene"] == name])
+        assert meta["measurements"] == len(mine)
 
 
 def test_drift_of_render_cost_is_one(run):
@@ -125,7 +133,6 @@ def test_summary_sections(run):
     own = pd.read_csv(run / "drift" / f"tune_{SCENES[0]}.csv")
     text = "\n".join(drift_section(own))
     assert "no spread to compare with" in text and "| - |" in text
-    import json
 
     meta = [json.loads((run / "confirm" / n / "confirm.json").read_text()) for n in SCENES]
     lines = "\n".join(confirmation_section(meta))

@@ -212,7 +212,9 @@ def run_confirm(args) -> int:
         "scene": scene.name, "repeats": args.repeats, "seed": args.seed,
         "warmup": args.warmup, "drift_repeats": args.drift_repeats,
         "candidates": int(len(mine)),
-        "units": int(result.plan["config_key"].nunique()) if len(result.plan) else 0,
+        # a unit is one (camera, configuration): what the repeats repeat
+        "units": int(len(result.plan.drop_duplicates(["camera", "config_key"])))
+        if len(result.plan) else 0,
         "measurements": int(len(result.raw)), "measure_s": result.measure_s,
         "settings": settings.to_dict(),
     })
