@@ -213,20 +213,17 @@ def wall_time_on_nodes(table: pd.DataFrame, plan: PlannedRun, nodes: int) -> flo
     frees up first (the baselines' jobs, then the confirmation's one job per scene)."""
     if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 1:
         raise ValueError(f"nodes must be a positive integer, got {nodes!r}")
-    jobs = sorted(job_durations(table, plan), reverse=True)
-    busy = [0.0] * min(nodes, max(len(jobs), 1))
-    for seconds in jobs:
+    confirmation = table["confirmation_max_s"] if "confirmation_max_s" in table else []
+    return (_makespan(job_durations(table, plan), nodes)
+            + float(table["evaluation_max_s"].sum()) + _makespan(confirmation, nodes))
+
+
+def _makespan(durations, nodes: int) -> float:
+    """Wall seconds of independent jobs on ``nodes`` nodes: longest first, each to the node
+    that frees up first (LPT list scheduling)."""
+    busy = [0.0] * min(nodes, max(len(durations), 1))
+    for seconds in sorted(map(float, durations), reverse=True):
         busy[busy.index(min(busy))] += seconds
-    return max(busy) + float(table["evaluation_max_s"].sum()) + _confirmation_on_nodes(table, nodes)
-
-
-def _confirmation_on_nodes(table: pd.DataFrame, nodes: int) -> float:
-    """The confirmation's wall time with ``nodes`` nodes: one job per scene, longest first."""
-    if "confirmation_max_s" not in table:
-        return 0.0
-    busy = [0.0] * min(nodes, max(len(table), 1))
-    for seconds in sorted(table["confirmation_max_s"], reverse=True):
-        busy[busy.index(min(busy))] += float(seconds)
     return max(busy)
 
 
