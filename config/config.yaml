@@ -22,7 +22,7 @@ search:                # Nelder-Mead from the recommended configuration (§5.1)
   iterations: 40       # paper: 80 (§5.2.1)
   seed: 0
   remeasure_repeats: false  # paper profile: true (§5.2.1: every iteration renders a frame)
-  cameras_per_job: 10
+  cameras_per_job: 20   # one tune job per scene: each job pays ~3 s of start-up and warm-up
 evaluation:            # §5.2.1
   splits: 5            # paper: 15
   train_fraction: 0.8  # paper: 80 of 100 cameras (here 16 of 20)
