@@ -1,4 +1,13 @@
-"""Compile time of each piece of the render session's warm-up (fresh NUMBA_CACHE_DIR)."""
+"""Issue 12, 2026-12-21: the compile time of each render of the render session's warm-up.
+
+Run from the repository root with an empty cache, so that everything compiles::
+
+    rm -rf /tmp/nbcache && NUMBA_CACHE_DIR=/tmp/nbcache .venv/bin/python \
+        docs/benchmarks/traversal-2026-12-21/compile_times.py scenes/fireplace_room.yaml 0.3
+
+Replays RenderSession._warm_up step by step (the same builds and renders) and prints the wall
+time of each; the first render of a width is its compile.
+"""
 import time, sys, numpy as np
 t0 = time.perf_counter()
 from bvhtune.scene.loader import load_scene
@@ -9,7 +18,6 @@ from bvhtune.render.integrator import render_frame
 tile_count = S.tile_count
 print(f"imports {time.perf_counter() - t0:.1f} s", flush=True)
 scene = load_scene(sys.argv[1], detail=float(sys.argv[2]) if len(sys.argv) > 2 else None)
-orig = S.RenderSession._warm_up
 def timed_warm_up(self):
     self._use_threads()
     few = self.scene.triangles[:S._WARMUP_TRIANGLES]
