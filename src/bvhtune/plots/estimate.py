@@ -246,7 +246,7 @@ def estimate_markdown(table: pd.DataFrame, plan: PlannedRun, profile: str = "") 
     evaluation = float(table["evaluation_max_s"].sum())
     confirmation = float(table["confirmation_max_s"].sum())
     confirming = plan.confirm_repeats > 0
-    compiled = table[table["compile_s"] > 0] if "compile_s" in table else table.iloc[:0]
+    compiled = table[table["compile_s"] > 0]
     lines = [f"# Run-time estimate{': profile ' + profile if profile else ''}", "",
              f"{len(table)} scenes x {plan.cameras} cameras x {len(plan.objectives)} objectives "
              f"({', '.join(plan.objectives)}) x {plan.iterations} iterations; "

@@ -436,7 +436,7 @@ def run_baseline(
                     session = _make_session(session_factory, scene, settings)
                     # the JIT compile of the session's warm-up, recorded on the job's first
                     # new trace (the estimate counts it once, not per job)
-                    compile_s = float(getattr(session, "compile_s", 0.0))
+                    compile_s = float(session.compile_s)
                 if indicators is None:
                     indicators = camera_indicators(scene, camera)
                 measure = _camera_measure(session, camera, settings)
