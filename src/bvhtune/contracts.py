@@ -91,9 +91,10 @@ class Artifact:
 REGISTRY: dict[str, Artifact] = {}
 
 #: stage -> the source files (relative to the package) its results depend on.  A directory
-#: stands for every module in it.  This module, bvhtune.atomic and bvhtune.cli.arguments
-#: are in none: they check and write what a stage computes, and the workflow passes every
-#: option, so editing them (registering a new stage's artifacts) reruns nothing.
+#: stands for every module in it.  This module, bvhtune.atomic, bvhtune.lazy and
+#: bvhtune.cli.arguments are in none: they check and write what a stage computes, import
+#: its modules, or parse options the workflow always passes, so editing them (registering
+#: a new stage's artifacts) reruns nothing.
 STAGES: dict[str, tuple[str, ...]] = {
     "scene": ("scene", "cli/scene_commands.py"),
     "preview": ("scene", "render", "bvh", "cli/render_commands.py"),

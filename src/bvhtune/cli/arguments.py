@@ -165,31 +165,50 @@ def drift_sessions(args, objectives, camera_index, cameras=None):
 
 
 def add_rbf_arguments(p) -> None:
-    """The RBF model's options (§4.2) with the defaults of ``RBFGreedyGQ().get_params()``,
-    and ``--step`` (how the Greedy-GQ step is kept stable)."""
-    from bvhtune.predict.rbf import STEP_RULES, RBFGreedyGQ
-
-    params = RBFGreedyGQ().get_params()
+    """The RBF model's options (§4.2) and ``--step`` (how the Greedy-GQ step is kept
+    stable).  An option left out takes ``RBFGreedyGQ().get_params()``'s value, looked up
+    by :func:`rbf_params` when the command runs: the estimators import scikit-learn
+    (about 1 s), which building the parser of every other command must not pay."""
     g = p.add_argument_group("RBF model (§4.2)")
     for name, (option, kind, text) in _RBF_OPTIONS.items():
-        g.add_argument(option, dest=f"rbf_{name}", type=kind, default=params[name],
-                       help=f"{text} (default {params[name]})")
-    g.add_argument("--step", dest="rbf_step", choices=STEP_RULES, default=params["step"],
-                   help="how the Greedy-GQ step is kept stable (this reproduction's choice: the "
-                        "paper gives a constant α and neither its value nor the passes)")
+        g.add_argument(option, dest=f"rbf_{name}", type=kind, default=None,
+                       help=f"{text} (default: RBFGreedyGQ's {name})")
+    g.add_argument("--step", dest="rbf_step", default=None,
+                   help="how the Greedy-GQ step is kept stable: normalised or bounded (default: "
+                        "RBFGreedyGQ's; this reproduction's choice: the paper gives a constant α "
+                        "and neither its value nor the passes)")
 
 
 def rbf_params(args) -> dict:
-    """The RBFGreedyGQ parameters of :func:`add_rbf_arguments`' options."""
-    return {name: getattr(args, f"rbf_{name}") for name in (*_RBF_OPTIONS, "step")}
+    """The RBFGreedyGQ parameters of :func:`add_rbf_arguments`' options, the estimator's
+    defaults filled in; a ``--step`` it does not know is reported by option."""
+    from bvhtune.cli.main import UserError
+    from bvhtune.predict.rbf import STEP_RULES, RBFGreedyGQ
+
+    defaults = RBFGreedyGQ().get_params()
+    params = {}
+    for name in (*_RBF_OPTIONS, "step"):
+        value = getattr(args, f"rbf_{name}")
+        params[name] = defaults[name] if value is None else value
+    if params["step"] not in STEP_RULES:
+        raise UserError(f"--step: {params['step']!r} is not a step rule; the rules are "
+                        f"{', '.join(STEP_RULES)}")
+    return params
 
 
 def add_ridge_argument(p) -> None:
+    """``--ridge-alpha``; left out, the ridge oracle's own default (:func:`ridge_alpha`)."""
+    p.add_argument("--ridge-alpha", type=positive_number, default=None,
+                   help="regularisation of the ridge oracle (default: RidgeOracle's alpha)")
+
+
+def ridge_alpha(args) -> float:
+    """``--ridge-alpha``, or ``RidgeOracle().get_params()["alpha"]`` when it was left out."""
+    if args.ridge_alpha is not None:
+        return args.ridge_alpha
     from bvhtune.predict.rbf import RidgeOracle
 
-    alpha = RidgeOracle().get_params()["alpha"]
-    p.add_argument("--ridge-alpha", type=positive_number, default=alpha,
-                   help=f"regularisation of the ridge oracle (default {alpha})")
+    return RidgeOracle().get_params()["alpha"]
 
 
 def add_trace_arguments(p) -> None:

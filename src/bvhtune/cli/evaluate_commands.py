@@ -22,7 +22,6 @@ from bvhtune.evaluate.tables import EVALUATION_TABLES, METRIC_TABLES
 
 def register(subparsers) -> None:
     """Add this stage's sub-commands to the ``bvhtune`` parser."""
-    from bvhtune.predict.rbf import STEP_RULES
     from bvhtune.scene.indicators import CAMERA_NORMALISATIONS
 
     p = subparsers.add_parser(
@@ -58,7 +57,7 @@ def register(subparsers) -> None:
                    help="normalise the camera and target coordinates of the --indicators tables "
                         "again with this reading (default: as the tables were written)")
     arguments.add_rbf_arguments(p)
-    p.add_argument("--rbf-also-step", choices=STEP_RULES, default=None,
+    p.add_argument("--rbf-also-step", default=None,
                    help="also train and evaluate, in the same pass, an RBF model with this step "
                         "rule (predictor rbf_<rule>, e.g. rbf_bounded: the paper's constant α "
                         "wherever it is stable)")
@@ -187,15 +186,21 @@ def run_evaluate(args) -> int:
     cameras = traces.loc[:, ["scene", "camera"]].drop_duplicates()
     splits = make_splits(cameras, args.splits, args.train_fraction, args.seed)
     rbf_params = arguments.rbf_params(args)
+    ridge_alpha = arguments.ridge_alpha(args)
     variants = {}
     if args.rbf_also_step is not None:
-        if args.rbf_also_step == args.rbf_step:
+        from bvhtune.predict.rbf import STEP_RULES
+
+        if args.rbf_also_step not in STEP_RULES:
+            raise UserError(f"--rbf-also-step: {args.rbf_also_step!r} is not a step rule; the "
+                            f"rules are {', '.join(STEP_RULES)}")
+        if args.rbf_also_step == rbf_params["step"]:
             raise UserError(f"--rbf-also-step {args.rbf_also_step} is the --step already evaluated")
         variants[f"rbf_{args.rbf_also_step}"] = {"step": args.rbf_also_step}
     try:
         result = run_protocol(traces, recommended, splits, objectives=args.objectives,
                               measure=measure, rbf_params=rbf_params, rbf_variants=variants,
-                              ridge_alpha=args.ridge_alpha,
+                              ridge_alpha=ridge_alpha,
                               progress=lambda msg: print(msg, file=sys.stderr))
     finally:
         measure.close()
@@ -215,7 +220,7 @@ def run_evaluate(args) -> int:
         "objectives": sorted(result.predictions["objective"].unique()),
         "splits": args.splits, "train_fraction": args.train_fraction, "seed": args.seed,
         "split_seeds": sorted(set(int(s) for s in result.splits["split_seed"])),
-        "rbf": rbf_params, "rbf_variants": variants, "ridge_alpha": args.ridge_alpha,
+        "rbf": rbf_params, "rbf_variants": variants, "ridge_alpha": ridge_alpha,
         "camera_normalisation": camera_normalisation or "as recorded in the traces",
         "predictions": len(result.predictions),
         "reused_from_traces": result.n_reused, "measured": result.n_measured,

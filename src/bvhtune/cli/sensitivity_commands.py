@@ -356,6 +356,8 @@ def run_reduced_searches(args: argparse.Namespace) -> int:
     ranking = _read_ranking(args.ranking, name, objectives)
     if args.rbf_predictions is not None and args.traces is None:
         raise UserError("--rbf-predictions needs --traces (the RBF model's training samples)")
+    # the RBF options checked before the searches, not after them
+    rbf_params = arguments.rbf_params(args) if args.rbf_predictions is not None else None
     sessions = arguments.drift_sessions(args, objectives, args.camera[0]) or _OneSession()
     written = run_reduced(args.scene, args.cameras, args.out, ranking, cameras=args.camera,
                           iterations=args.iterations, seed=args.seed, settings=settings,
@@ -365,7 +367,7 @@ def run_reduced_searches(args: argparse.Namespace) -> int:
     for path in written:
         print(path)
     if args.rbf_predictions is not None:
-        _reduced_rbf(args, name, ranking, settings, sessions)
+        _reduced_rbf(args, name, ranking, settings, sessions, rbf_params)
     if args.drift is not None:
         sessions.write(args.drift)
     return 0
@@ -386,7 +388,7 @@ class _OneSession:
         return self.session
 
 
-def _reduced_rbf(args, name, ranking, settings, sessions) -> None:
+def _reduced_rbf(args, name, ranking, settings, sessions, rbf_params) -> None:
     from bvhtune.bvh.config import PARAMETER_NAMES
     from bvhtune.contracts import read_table, write_table
     from bvhtune.evaluate.sensitivity import reduced_rbf_predictions
@@ -400,8 +402,7 @@ def _reduced_rbf(args, name, ranking, settings, sessions) -> None:
     with CameraMeasure(args.scene, args.cameras, settings=settings, cache_dir=args.cache,
                        writer=f"{args.writer}-rbf", session_factory=sessions) as measure:
         table = reduced_rbf_predictions(traces, ranking, ks, args.camera, measure,
-                                        rbf_params=arguments.rbf_params(args),
-                                        seed=args.rbf_seed)
+                                        rbf_params=rbf_params, seed=args.rbf_seed)
     write_table(table, args.rbf_predictions, "reduced_rbf")
     print(f"RBF on the reduced action spaces: {len(table)} predictions -> "
           f"{args.rbf_predictions}")

@@ -86,7 +86,7 @@ def register(subparsers) -> None:
     from bvhtune.evaluate.tradeoff.hybrid_run import STARTS
     from bvhtune.evaluate.tradeoff.model_size import DEFAULT_FEATURES, DEFAULT_TABLE_FRACTIONS
     from bvhtune.evaluate.tradeoff.repeats import DEFAULT_REPEATS
-    from bvhtune.predict.hybrid import EXPLOIT_MODELS
+    from bvhtune.evaluate.protocol import PREDICTORS
 
     top = subparsers.add_parser(
         "tradeoff", help="the speed-accuracy studies: frontier, hybrid run, model size, repeats",
@@ -121,7 +121,7 @@ def register(subparsers) -> None:
                    help="scenes whose paths are run (default: all in the traces)")
     h.add_argument("--epsilons", nargs="+", type=arguments.probability, default=list(DEFAULT_EPSILONS),
                    help="ε values (0 is always run: it is the extrapolation's prediction mode)")
-    h.add_argument("--predictors", nargs="+", choices=EXPLOIT_MODELS, default=list(EXPLOIT_MODELS),
+    h.add_argument("--predictors", nargs="+", choices=PREDICTORS, default=list(PREDICTORS),
                    help="the model exploitation asks")
     h.add_argument("--starts", nargs="+", choices=STARTS, default=list(STARTS),
                    help="empty models, or warm-started from the other scenes' baselines")
@@ -285,6 +285,7 @@ def _reduced_tables(paths):
 def run_hybrid(args) -> int:
     from bvhtune.evaluate.tradeoff.hybrid_run import run_hybrid_paths, summarise_hybrid_run
 
+    rbf_params = arguments.rbf_params(args)
     traces, recommended, settings = _load(args)
     drift = traces_drift(args, settings, traces)
     measure = _cached_measure(args, settings, drift)
@@ -293,7 +294,7 @@ def run_hybrid(args) -> int:
         result = run_hybrid_paths(traces, recommended, measure, objectives=args.objectives,
                                   scenes=args.scenes, epsilons=args.epsilons,
                                   predictors=args.predictors, starts=args.starts,
-                                  runs=args.runs, seed=args.seed, rbf_params=arguments.rbf_params(args),
+                                  runs=args.runs, seed=args.seed, rbf_params=rbf_params,
                                   progress=_say)
     finally:
         measure.close()
@@ -301,7 +302,7 @@ def run_hybrid(args) -> int:
     _write_json(args.out / _file(HYBRID_FILES[2]), {
         "traces": _traces_text(args.traces), "scenes": args.scenes, "objectives": args.objectives,
         "epsilons": sorted(set(args.epsilons) | {0.0}), "predictors": args.predictors,
-        "starts": args.starts, "runs": args.runs, "seed": args.seed, "rbf": arguments.rbf_params(args),
+        "starts": args.starts, "runs": args.runs, "seed": args.seed, "rbf": rbf_params,
         "steps": result.n_steps, "measurements": result.n_measurements,
         "rendered": measure.n_rendered, "from_cache": measure.n_cached,
         "settings": {s: settings[s].to_dict() for s in sorted(settings)},
@@ -315,6 +316,7 @@ def run_model_size_command(args) -> int:
     from bvhtune.contracts import read_table
     from bvhtune.evaluate.tradeoff.model_size import run_model_size, summarise_model_size
 
+    rbf_params, ridge_alpha = arguments.rbf_params(args), arguments.ridge_alpha(args)
     traces, recommended, settings = _load(args)
     splits = read_table(args.splits, "splits")
     drift = traces_drift(args, settings, traces)
@@ -324,15 +326,15 @@ def run_model_size_command(args) -> int:
         result = run_model_size(traces, recommended, splits, measure,
                                 objectives=args.objectives, rbf_features=args.features,
                                 table_fractions=args.table_fractions,
-                                rbf_params=arguments.rbf_params(args), ridge_alpha=args.ridge_alpha,
+                                rbf_params=rbf_params, ridge_alpha=ridge_alpha,
                                 seed=args.seed, progress=_say)
     finally:
         measure.close()
     _write_drift(args, drift)
     _write_json(args.out / _file(MODEL_SIZE_FILES[3]), {
         "traces": _traces_text(args.traces), "splits": str(args.splits), "features": args.features,
-        "table_fractions": args.table_fractions, "seed": args.seed, "rbf": arguments.rbf_params(args),
-        "ridge_alpha": args.ridge_alpha, "reused_from_traces": result.n_reused,
+        "table_fractions": args.table_fractions, "seed": args.seed, "rbf": rbf_params,
+        "ridge_alpha": ridge_alpha, "reused_from_traces": result.n_reused,
         "measured": result.n_measured, "rendered": measure.n_rendered,
         "from_cache": measure.n_cached,
         "settings": {s: settings[s].to_dict() for s in sorted(settings)},

@@ -38,9 +38,6 @@ import pandas as pd
 from bvhtune import contracts
 from bvhtune.bvh.config import PARAMETER_NAMES, BuildConfig
 from bvhtune.bvh.errors import EmbreeBuildError
-from bvhtune.predict.cost import query_time
-from bvhtune.predict.nearest import NearestNeighbourPredictor
-from bvhtune.predict.rbf import RBFGreedyGQ, RidgeOracle
 from bvhtune.tune.objectives import OBJECTIVES
 from bvhtune.tune.space import canonicalise, config_key, encode
 
@@ -361,6 +358,12 @@ def run_protocol(traces: pd.DataFrame, recommended: pd.DataFrame, splits: pd.Dat
     for objective in objectives:
         if objective not in OBJECTIVES:
             raise ValueError(f"unknown objective {objective!r}; the objectives are {sorted(OBJECTIVES)}")
+    # the estimators import scikit-learn (~1 s): only training needs them, not the readers
+    # of this module's tables (metrics, figures)
+    from bvhtune.predict.cost import query_time
+    from bvhtune.predict.nearest import NearestNeighbourPredictor
+    from bvhtune.predict.rbf import RBFGreedyGQ, RidgeOracle
+
     rbf_params = dict(rbf_params or {})
     variants = {str(name): {**rbf_params, **dict(overrides)}
                 for name, overrides in (rbf_variants or {}).items()}

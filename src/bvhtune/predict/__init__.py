@@ -13,10 +13,20 @@ All follow scikit-learn's estimator conventions (parameters in ``__init__``, ``f
 returns ``self``, learned state with a trailing underscore, ``random_state``).
 """
 
-from bvhtune.predict.cost import memory_bytes, query_time
-from bvhtune.predict.hybrid import HybridStep, HybridTuner
-from bvhtune.predict.nearest import NearestNeighbourPredictor
-from bvhtune.predict.rbf import RBFFeatures, RBFGreedyGQ, RidgeOracle, argmax_agreement
+from bvhtune.lazy import lazy_exports
 
-__all__ = ["NearestNeighbourPredictor", "RBFFeatures", "RBFGreedyGQ", "RidgeOracle",
-           "argmax_agreement", "HybridTuner", "HybridStep", "memory_bytes", "query_time"]
+#: each public name and the module that defines it, imported on first use (bvhtune.lazy:
+#: the estimators import scikit-learn, which a job that only reads their tables never needs)
+_EXPORTS = {
+    "memory_bytes": "bvhtune.predict.cost",
+    "query_time": "bvhtune.predict.cost",
+    "HybridStep": "bvhtune.predict.hybrid",
+    "HybridTuner": "bvhtune.predict.hybrid",
+    "NearestNeighbourPredictor": "bvhtune.predict.nearest",
+    "RBFFeatures": "bvhtune.predict.rbf",
+    "RBFGreedyGQ": "bvhtune.predict.rbf",
+    "RidgeOracle": "bvhtune.predict.rbf",
+    "argmax_agreement": "bvhtune.predict.rbf",
+}
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

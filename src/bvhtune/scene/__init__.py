@@ -8,12 +8,24 @@
 * :mod:`bvhtune.scene.indicators`: the 17 Table 2 indicators and their §4.2 normalisation.
 """
 
-from bvhtune.scene.cameras import Camera, camera_path, read_cameras, write_cameras
-from bvhtune.scene.indicators import (INDICATOR_NAMES, compute_indicators, indicator_table,
-                                      normalise_indicators)
-from bvhtune.scene.loader import SceneFileError, SceneWarning, load_scene
-from bvhtune.scene.model import Environment, Material, Scene
+from bvhtune.lazy import lazy_exports
 
-__all__ = ["load_scene", "Scene", "Material", "Environment", "Camera", "camera_path",
-           "read_cameras", "write_cameras", "INDICATOR_NAMES", "compute_indicators",
-           "indicator_table", "normalise_indicators", "SceneFileError", "SceneWarning"]
+#: each public name and the module that defines it, imported on first use (bvhtune.lazy)
+_EXPORTS = {
+    "load_scene": "bvhtune.scene.loader",
+    "SceneFileError": "bvhtune.scene.loader",
+    "SceneWarning": "bvhtune.scene.loader",
+    "Scene": "bvhtune.scene.model",
+    "Material": "bvhtune.scene.model",
+    "Environment": "bvhtune.scene.model",
+    "Camera": "bvhtune.scene.cameras",
+    "camera_path": "bvhtune.scene.cameras",
+    "read_cameras": "bvhtune.scene.cameras",
+    "write_cameras": "bvhtune.scene.cameras",
+    "INDICATOR_NAMES": "bvhtune.scene.indicators",
+    "compute_indicators": "bvhtune.scene.indicators",
+    "indicator_table": "bvhtune.scene.indicators",
+    "normalise_indicators": "bvhtune.scene.indicators",
+}
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -21,7 +21,6 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
-from scipy.interpolate import CubicHermiteSpline
 
 from bvhtune.atomic import write_csv_atomic
 
@@ -128,6 +127,8 @@ def camera_path(scene_or_points, n: int = 100) -> list[Camera]:
             raise ValueError(f"camera control points must be Camera objects, got {p!r}")
     if len(points) == 1:
         return [points[0]] * int(n)
+    from scipy.interpolate import CubicHermiteSpline  # ~0.5 s of import: only paths need it
+
     # one 7-vector per control point: position, target, fov
     knots = np.array([p.as_row() for p in points], dtype=np.float64)
     k = len(knots)

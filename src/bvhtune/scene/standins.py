@@ -42,7 +42,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 __all__ = ["StandIn", "GENERATORS", "generate", "generator_settings"]
 
@@ -680,6 +679,8 @@ def buddha(seed: int = 0, detail: float = 1.0) -> StandIn:
     prof_r = [0.70, 0.78, 0.80, 0.55, 0.45, 0.50, 0.55, 0.35, 0.15, 0.22, 0.26, 0.23, 0.12,
               0.09, 0.03]
     y = np.linspace(0.0, 1.98, rings)
+    from scipy.interpolate import PchipInterpolator  # ~0.5 s of import: this profile only
+
     r = PchipInterpolator(prof_y, prof_r)(y)
     rng = _component_rng(seed, "buddha.robe")
     folds = [(rng.integers(3, 24), rng.uniform(2, 30), rng.uniform(0, 2 * math.pi),

@@ -44,7 +44,6 @@ import math
 from typing import Generator, NamedTuple, Sequence
 
 import numpy as np
-from scipy.stats import qmc
 
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 from bvhtune.tune.space import DIMENSION, decode, encode
@@ -293,6 +292,8 @@ def initial_simplex(
     vertices over the whole unit cube, one per stratum of every axis, so the first
     iterations explore every parameter range.
     """
+    from scipy.stats import qmc  # ~0.7 s of import: paid by a search, not by trace readers
+
     rng = np.random.default_rng(seed)
     lhs = qmc.LatinHypercube(d=DIMENSION, rng=rng).random(DIMENSION)
     return np.vstack([encode(start)[None, :], lhs])

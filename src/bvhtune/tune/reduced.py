@@ -33,7 +33,6 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy.stats import qmc
 
 from bvhtune.bvh.config import PARAMETER_NAMES, RECOMMENDED, BuildConfig
 from bvhtune.tune.baseline import (
@@ -116,6 +115,8 @@ class ReducedTuner(NelderMeadTuner):
         k = len(self.axes)
         # as initial_simplex: start, then a Latin hypercube drawn from the same generator
         # (identical to it when every axis is free)
+        from scipy.stats import qmc  # as initial_simplex: imported when a search starts
+
         lhs = qmc.LatinHypercube(d=k, rng=np.random.default_rng(seed)).random(k)
         simplex = np.vstack([self._base[self.axes][None, :], lhs])
         self.search = NelderMead(simplex, lower=0.0, upper=1.0, xatol=xatol, fatol=fatol,

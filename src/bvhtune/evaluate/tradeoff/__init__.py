@@ -21,31 +21,22 @@ These modules measure the whole trade, each as a tidy table the figures of
 :mod:`~bvhtune.evaluate.tradeoff.common` holds the cumulative-time definitions they share.
 """
 
-from bvhtune.evaluate.tradeoff.common import (
-    cumulative_search_time,
-    iteration_caps,
-    search_frames,
-)
-from bvhtune.evaluate.tradeoff.frontier import frontier_rows, summarise_frontier
-from bvhtune.evaluate.tradeoff.hybrid_run import run_hybrid_paths, summarise_hybrid_run
-from bvhtune.evaluate.tradeoff.model_size import run_model_size, summarise_model_size
-from bvhtune.evaluate.tradeoff.repeats import (
-    measure_repeats,
-    repeat_stability,
-    summarise_repeats,
-)
+from bvhtune.lazy import lazy_exports
 
-__all__ = [
-    "cumulative_search_time",
-    "frontier_rows",
-    "iteration_caps",
-    "measure_repeats",
-    "repeat_stability",
-    "run_hybrid_paths",
-    "run_model_size",
-    "search_frames",
-    "summarise_frontier",
-    "summarise_hybrid_run",
-    "summarise_model_size",
-    "summarise_repeats",
-]
+#: each public name and the module that defines it, imported on first use (bvhtune.lazy)
+_EXPORTS = {
+    "cumulative_search_time": "bvhtune.evaluate.tradeoff.common",
+    "iteration_caps": "bvhtune.evaluate.tradeoff.common",
+    "search_frames": "bvhtune.evaluate.tradeoff.common",
+    "frontier_rows": "bvhtune.evaluate.tradeoff.frontier",
+    "summarise_frontier": "bvhtune.evaluate.tradeoff.frontier",
+    "run_hybrid_paths": "bvhtune.evaluate.tradeoff.hybrid_run",
+    "summarise_hybrid_run": "bvhtune.evaluate.tradeoff.hybrid_run",
+    "run_model_size": "bvhtune.evaluate.tradeoff.model_size",
+    "summarise_model_size": "bvhtune.evaluate.tradeoff.model_size",
+    "measure_repeats": "bvhtune.evaluate.tradeoff.repeats",
+    "repeat_stability": "bvhtune.evaluate.tradeoff.repeats",
+    "summarise_repeats": "bvhtune.evaluate.tradeoff.repeats",
+}
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

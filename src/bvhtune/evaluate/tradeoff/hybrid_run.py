@@ -56,12 +56,10 @@ import numpy as np
 import pandas as pd
 
 from bvhtune.bvh.config import PARAMETER_NAMES, BuildConfig
-from bvhtune.evaluate.protocol import best_configurations, objective_values, state_columns
+from bvhtune.evaluate.protocol import (PREDICTORS, best_configurations, objective_values,
+                                       state_columns)
 from bvhtune.evaluate.tradeoff.common import check_probabilities
 from bvhtune.evaluate.tradeoff.frontier import DEFAULT_EPSILONS
-from bvhtune.predict.hybrid import EXPLOIT_MODELS, HybridTuner
-from bvhtune.predict.nearest import NearestNeighbourPredictor
-from bvhtune.predict.rbf import RBFGreedyGQ
 from bvhtune.tune.objectives import OBJECTIVES, objective_value
 from bvhtune.tune.space import canonicalise, config_key, encode
 
@@ -120,6 +118,9 @@ class _WarmStart:
     """The §4.1 table and the §4.2 model of a set of scenes' baselines, for one objective."""
 
     def __init__(self, traces: pd.DataFrame, objective: str, rbf_params: Mapping[str, Any]):
+        from bvhtune.predict.nearest import NearestNeighbourPredictor
+        from bvhtune.predict.rbf import RBFGreedyGQ
+
         states = state_columns()
         best = best_configurations(traces, objective)
         if best.empty:
@@ -146,7 +147,7 @@ def run_hybrid_paths(traces: pd.DataFrame, recommended: pd.DataFrame, measure: M
                      objectives: Sequence[str] | None = None,
                      scenes: Sequence[str] | None = None,
                      epsilons: Sequence[float] = DEFAULT_EPSILONS,
-                     predictors: Sequence[str] = EXPLOIT_MODELS,
+                     predictors: Sequence[str] = PREDICTORS,
                      starts: Sequence[str] = STARTS, runs: int = 1, seed: int = 0,
                      rbf_params: Mapping[str, Any] | None = None,
                      progress: Callable[[str], None] | None = None) -> HybridRunResult:
@@ -158,6 +159,11 @@ def run_hybrid_paths(traces: pd.DataFrame, recommended: pd.DataFrame, measure: M
     ``rbf_params`` are :class:`~bvhtune.predict.rbf.RBFGreedyGQ` keyword arguments (its
     ``random_state`` defaults to ``seed``).
     """
+    # the tuner and its models import scikit-learn: not at module level, where the frontier
+    # and the figures import this module's definitions
+    from bvhtune.predict.hybrid import HybridTuner
+    from bvhtune.predict.rbf import RBFGreedyGQ
+
     say = progress or (lambda message: None)
     states = state_columns()
     needed = ["scene", "camera", "objective", "iteration", *PARAMETER_NAMES, "feasible",
@@ -182,8 +188,8 @@ def run_hybrid_paths(traces: pd.DataFrame, recommended: pd.DataFrame, measure: M
     # ε = 0 is always run: it is exploitation in isolation, the extrapolation's other mode
     epsilons = check_probabilities([*epsilons, 0.0], "epsilon values")
     for p in predictors:
-        if p not in EXPLOIT_MODELS:
-            raise ValueError(f"predictors must be among {EXPLOIT_MODELS}, got {p!r}")
+        if p not in PREDICTORS:
+            raise ValueError(f"predictors must be among {PREDICTORS}, got {p!r}")
     for s in starts:
         if s not in STARTS:
             raise ValueError(f"starts must be among {STARTS}, got {s!r}")

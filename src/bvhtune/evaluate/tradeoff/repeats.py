@@ -41,7 +41,6 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy.stats import kendalltau
 
 from bvhtune.bvh.config import PARAMETER_NAMES, BuildConfig
 from bvhtune.bvh.errors import EmbreeBuildError
@@ -191,6 +190,8 @@ def _prefix_value(builds: Sequence[float], renders: Sequence[float], objective: 
 def _tau(a, b) -> float:
     if len(a) < 2:
         return float("nan")
+    from scipy.stats import kendalltau  # ~0.7 s of import: not for the figures' readers
+
     return float(kendalltau(a, b).statistic)
 
 
