@@ -293,7 +293,14 @@ def test_confirmed_metrics_of_render_cost_equal_the_single_metrics(run):
                               & (run.result.medians["objective"] == "render_time")]
     merged = timed.merge(best, on=["scene", "camera"])
     assert (merged["roofline_value"] == merged["confirmed_value"]).all()
-    assert (timed["search_time"] == single.loc[~cost, "search_time"].to_numpy()).all()
+    # the search's frames at the confirmation's speed: T times confirmed t_rec / single t_rec
+    scale = (timed["recommended_value"] / timed["recommended_value_single"]).to_numpy()
+    assert np.array_equal(timed["search_scale"].to_numpy(), scale)
+    assert np.allclose(timed["search_time"], single.loc[~cost, "search_time"].to_numpy() * scale,
+                       rtol=1e-15, atol=0)
+    assert np.allclose(timed["speedup_over_search"], timed["search_time"]
+                       / (timed["n_iterations"] * timed["predicted_value"]), rtol=1e-15, atol=0)
+    assert (conf.loc[cost, "search_scale"] == 1.0).all()
     both = summary_both(conf)
     assert {"geomean_roofline_fraction", "geomean_roofline_fraction_single"} <= set(both.columns)
     cost_rows = both[both["objective"] == "render_cost"]

@@ -14,6 +14,7 @@ from bvhtune.evaluate.metrics import (
     break_even_class,
     break_even_on_curve,
     converged_speedups,
+    derived_metrics,
     geometric_mean,
     late_best_share,
     predictor_metrics,
@@ -237,6 +238,37 @@ def test_a_search_cheaper_than_the_predictor_breaks_even_on_its_real_curve():
     assert m.loc["nearest", "break_even_class"] == "break_even"
     assert m.loc["rbf", "break_even"] == pytest.approx((38 - 32) / (9 - 8))
     assert m.loc["rbf", "break_even_method"] == "extrapolated"
+
+
+def test_scaling_the_search_with_the_compared_values_changes_no_ratio():
+    """``search_scale`` (the confirmation's drift correction) multiplies T and the search's
+    curve alike: with t_p and t_roof scaled by the same factor every ratio, the overheads
+    and both break-even methods (on the curve and extrapolated) are unchanged, and T is
+    written back scaled."""
+    searches = pd.DataFrame(_search("s", 0, "render_time", [
+        _measurement(1.0, 10.0), _measurement(1.0, 8.0), _measurement(1.0, 8.0),
+        _measurement(1.0, 12.0)]))
+    recommended = pd.DataFrame([{"scene": "s", "camera": 0, **_measurement(1.0, 10.0)}])
+    predictions = pd.DataFrame([
+        _prediction(0, "nearest", "render_time", _measurement(1.0, 10.0)),
+        _prediction(0, "rbf", "render_time", _measurement(1.0, 9.0)),
+    ])
+    single = predictor_metrics(predictions, searches, recommended)
+    assert set(single["break_even_method"]) == {"search", "extrapolated"}
+    base = single.loc[:, ["scene", "split", "camera", "predictor", "objective", "n_iterations",
+                          "search_time", "predicted_value", "roofline_value"]]
+    scaled = base.copy()
+    scaled[["predicted_value", "roofline_value"]] *= 0.25
+    scaled = derived_metrics(scaled, searches, recommended, search_scale=np.full(2, 0.25))
+    assert np.allclose(scaled["search_time"], 0.25 * single["search_time"], rtol=1e-15, atol=0)
+    for column in ("speedup_over_search", "roofline_fraction", "search_overhead",
+                   "predictor_overhead", "overhead_reduction", "break_even"):
+        assert np.allclose(scaled[column], single[column], rtol=1e-12, atol=0), column
+    assert scaled["break_even_method"].tolist() == single["break_even_method"].tolist()
+    # the search alone at half the cost: the prediction's speedup over it halves
+    half = derived_metrics(base.copy(), searches, recommended, search_scale=np.full(2, 0.5))
+    assert np.allclose(half["speedup_over_search"], 0.5 * single["speedup_over_search"],
+                       rtol=1e-15, atol=0)
 
 
 def test_the_crossing_on_the_curve_is_interpolated_and_is_the_last():

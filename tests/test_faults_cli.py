@@ -72,6 +72,20 @@ def test_bad_values_are_named(argv, option, capsys):
     assert f"argument {option}" in err
 
 
+@pytest.mark.parametrize("argv, message", [
+    # checked when the command starts (the estimators' defaults are not the parser's)
+    (["evaluate", "--traces", "t", "--out", "o", "--step", "sideways"],
+     "--step: 'sideways' is not a step rule; the rules are normalised, bounded"),
+    (["tradeoff", "hybrid-run", "--traces", "t", "--scene-path", "{scene}.yaml",
+      "--cameras-path", "{scene}.csv", "--indicators", "{scene}.csv", "--out", "o",
+      "--step", "sideways"], "--step: 'sideways' is not a step rule"),
+])
+def test_a_bad_step_rule_is_named_before_anything_is_read(argv, message, capsys):
+    code, err = _run(argv, capsys)
+    assert code == 2
+    assert message in err
+
+
 def test_tonemap_refuses_a_nan_exposure():
     import numpy as np
 

@@ -167,6 +167,9 @@ def run_evaluate(args) -> int:
     from bvhtune.tune.store import write_json_atomic
     from bvhtune.contracts import write_table
 
+    # the model options checked before anything is read
+    rbf_params = arguments.rbf_params(args)
+    ridge_alpha = arguments.ridge_alpha(args)
     traces, recommended, paths = _load_traces(args.traces)
     settings = trace_settings(paths)
     scenes = sorted(settings)
@@ -185,8 +188,6 @@ def run_evaluate(args) -> int:
         raise UserError("--camera-normalisation needs --indicators (the tables to normalise)")
     cameras = traces.loc[:, ["scene", "camera"]].drop_duplicates()
     splits = make_splits(cameras, args.splits, args.train_fraction, args.seed)
-    rbf_params = arguments.rbf_params(args)
-    ridge_alpha = arguments.ridge_alpha(args)
     variants = {}
     if args.rbf_also_step is not None:
         from bvhtune.predict.rbf import STEP_RULES

@@ -12,10 +12,19 @@ their **confirmed medians** for the single measurements:
   winner's curse);
 * ``t_p`` — the predictor's label in that split.
 
-What the search *paid* stays as it was measured: ``T`` (the sum of its N frames, §5.2.2)
-and its cumulative curve (the break-even read off it); a sum of N frames carries little of
-one frame's noise and none of a minimum's bias.  The virtual baseline ``t*`` is the
-minimum of the confirmed ``t_roof`` and the confirmed predictions (as in metrics).
+What the search *paid*, ``T`` (the sum of its N frames, §5.2.2) and its cumulative curve
+(the break-even read off it), is not measured again: a sum of N frames carries little of
+one frame's noise and none of a minimum's bias.  But its frames were measured in the tune
+job and the confirmed values minutes later in the confirmation job, and the machine's
+speed between the two stages entered every ratio of the two (the recommended
+configuration's confirmed value over the value measured in the tune job, geo-mean over
+cameras, was 0.69 in one default run and 1.23 in the next).  So the search's frames are
+put at the confirmation's speed: multiplied, per camera and objective, by
+``search_scale = t_rec (confirmed) / t_rec (single)``, the recommended configuration
+measured in the confirmation job over the same configuration measured in the tune job
+just before that camera's search.  ``search_scale`` is a column of the table; with
+``render_cost`` it is exactly 1.  The virtual baseline ``t*`` is the minimum of the
+confirmed ``t_roof`` and the confirmed predictions (as in metrics).
 
 The tables keep the column names of the metrics tables, holding the confirmed values, so
 :func:`bvhtune.evaluate.metrics.summarise` and the figures read them unchanged; every
@@ -63,9 +72,11 @@ _KEY = ["scene", "camera", "objective"]
 #: the columns of ``converged_speedups`` that the confirmation replaces (``_single`` kept)
 CONVERGED_SUBSTITUTED = ("recommended_value", "converged_value", "speedup")
 
-#: the columns of ``predictor_metrics`` that the confirmation replaces (``_single`` kept)
-PREDICTOR_SUBSTITUTED = ("recommended_value", "roofline_value", "predicted_value",
-                         "prediction_feasible", "predictor_time", "speedup_over_search",
+#: the columns of ``predictor_metrics`` that the confirmation replaces (``_single`` kept;
+#: ``search_time`` is scaled, not re-measured: module docstring)
+PREDICTOR_SUBSTITUTED = ("search_time", "recommended_value", "roofline_value",
+                         "predicted_value", "prediction_feasible", "predictor_time",
+                         "speedup_over_search",
                          "roofline_fraction", "virtual_best_value", "search_overhead",
                          "predictor_overhead", "overhead_reduction", "break_even",
                          "break_even_method", "break_even_class")
@@ -169,11 +180,18 @@ def confirmed_predictor_metrics(predictions: pd.DataFrame, searches: pd.DataFram
                                     p["recommended_value"])
     p["predicted_iqr"] = np.where(p["prediction_feasible"], p["confirmed_iqr"], p["rec_iqr"])
 
-    # the metrics derived from t_rec, t_roof and t_p, as for single measurements; what
-    # the search paid (T and its curve of single frames) stays as measured
-    p = derived_metrics(p, searches, recommended)
+    # the search's frames at the confirmation's speed (module docstring)
+    p["search_scale"] = p["recommended_value"] / p["recommended_value_single"]
+    bad = ~(p["search_scale"] > 0) | ~np.isfinite(p["search_scale"])
+    if bad.any():
+        r = p[bad].iloc[0]
+        raise ValueError(f"scene {r['scene']!r}, camera {r['camera']}, objective "
+                         f"{r['objective']!r}: the recommended configuration has no positive "
+                         f"confirmed and single value to scale the search's frames by")
+    # the metrics derived from t_rec, t_roof and t_p, as for single measurements
+    p = derived_metrics(p, searches, recommended, search_scale=p["search_scale"].to_numpy())
     columns = [*single.columns, *(f"{c}_single" for c in PREDICTOR_SUBSTITUTED),
-               "roofline_iqr", "predicted_iqr"]
+               "roofline_iqr", "predicted_iqr", "search_scale"]
     return p.loc[:, columns].reset_index(drop=True)
 
 
@@ -185,8 +203,8 @@ def single_view(table: pd.DataFrame) -> pd.DataFrame:
         raise ValueError("the table has no _single columns: it is not a confirmed table")
     out = table.drop(columns=[c[:-len("_single")] for c in singles])
     out = out.rename(columns={c: c[:-len("_single")] for c in singles})
-    extra = [c for c in ("roofline_iqr", "predicted_iqr", "recommended_iqr", "converged_iqr")
-             if c in out.columns]
+    extra = [c for c in ("roofline_iqr", "predicted_iqr", "recommended_iqr", "converged_iqr",
+                         "search_scale") if c in out.columns]
     order = [c for c in table.columns if c in out.columns and not c.endswith("_single")]
     return out.drop(columns=extra).loc[:, [c for c in order if c not in extra]]
 

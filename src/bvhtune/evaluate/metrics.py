@@ -231,7 +231,7 @@ def late_best_share(speedups: pd.DataFrame, fraction: float = 0.1) -> pd.DataFra
 
 
 def derived_metrics(p: pd.DataFrame, searches: pd.DataFrame,
-                    recommended: pd.DataFrame) -> pd.DataFrame:
+                    recommended: pd.DataFrame, search_scale=None) -> pd.DataFrame:
     """The §5.2 metrics derived from ``t_p`` (``predicted_value``), ``t_roof``
     (``roofline_value``), ``N`` (``n_iterations``) and ``T`` (``search_time``) of every row
     of ``p`` (one row per scene, split, camera, predictor, objective), written into ``p``:
@@ -239,9 +239,16 @@ def derived_metrics(p: pd.DataFrame, searches: pd.DataFrame,
     baseline, both overheads and their reduction, and the break-even point (read off the
     search's own curve of single frames where the curves cross during the search).
     :func:`predictor_metrics` calls it on single measurements,
-    :func:`bvhtune.evaluate.confirmed.confirmed_predictor_metrics` on confirmed ones."""
+    :func:`bvhtune.evaluate.confirmed.confirmed_predictor_metrics` on confirmed ones.
+
+    ``search_scale`` (one positive factor per row of ``p``, default 1) multiplies the
+    search's frames, ``T`` and its curve alike, before they are compared; ``search_time``
+    is written back scaled."""
     N = p["n_iterations"].to_numpy(dtype=np.float64)
-    T = p["search_time"].to_numpy(dtype=np.float64)
+    scale = (np.ones(len(p)) if search_scale is None
+             else np.asarray(search_scale, dtype=np.float64))
+    T = p["search_time"].to_numpy(dtype=np.float64) * scale
+    p["search_time"] = T
     t_p = p["predicted_value"].to_numpy(dtype=np.float64)
     t_roof = p["roofline_value"].to_numpy(dtype=np.float64)
 
@@ -274,7 +281,7 @@ def derived_metrics(p: pd.DataFrame, searches: pd.DataFrame,
                   for key, g in times.groupby(_KEY, sort=False)}
         keys = p.loc[:, _KEY].to_numpy()
         for i in within:
-            n_star[i] = break_even_on_curve(curves[tuple(keys[i])], t_p[i])
+            n_star[i] = break_even_on_curve(curves[tuple(keys[i])] * scale[i], t_p[i])
         method[within] = "search"
     p["break_even"] = n_star
     p["break_even_method"] = method
