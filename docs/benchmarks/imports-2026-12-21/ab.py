@@ -7,16 +7,19 @@ How it was run (2026-12-21, 2-core AMD EPYC, nothing else running):
   * run from a copy of that clone's results/, scenes/ and config/, so every timing job
     replays its measurements from results/cache (the searching jobs' imports therefore
     differ from a measuring run: see docs/ARCHITECTURE.md);
-  * "old" is `git archive 4d42341 src`, "new" the working tree, each first run once
-    unmeasured so that numba's cache of each tree is warm; PYTHONPATH picks the tree.
-  * python3 ab.py 2 > raw.jsonl; python3 ab_report.py > results.txt (medians of the
-    two rounds, weighted by the jobs per rule).
+  * "old" is `git archive 4d42341 src | tar -x -C OLD`, "new" the working tree's src,
+    each first run once unmeasured so that numba's cache of each tree is warm;
+    PYTHONPATH picks the tree;
+  * in that copy, with commands.json and job_counts.txt beside it:
+    AB_OLD_SRC=OLD/src AB_NEW_SRC=<clone>/src .venv/bin/python ab.py 2 > raw.jsonl, then
+    python3 ab_report.py > results.txt (medians of the two rounds, weighted by the jobs
+    per rule).
 """
-import json,re,subprocess,time,sys,os,resource,collections
+import json,re,subprocess,time,sys,os,resource,collections,shutil
 cmds=json.load(open('commands.json'))
 counts=dict(l.split() for l in open('job_counts.txt'))
-py='/work/main/.venv/bin/python'; bt='/work/main/.venv/bin/bvhtune'
-trees={'old':'/tmp/prof/old/src','new':'/work/main/src'}
+py=sys.executable; bt=shutil.which('bvhtune', path=os.path.dirname(sys.executable))
+trees={'old':os.environ['AB_OLD_SRC'],'new':os.environ['AB_NEW_SRC']}
 rounds=int(sys.argv[1]); skip=set(sys.argv[2:])
 rows=[]
 def run(tree,cmd):
