@@ -11,22 +11,26 @@ sub-module on first use (PEP 562 module ``__getattr__``).
 from __future__ import annotations
 
 import importlib
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Sequence
 
 
-def lazy_exports(package: str, exports: Mapping[str, str]) -> tuple[Callable, Callable]:
-    """``(__getattr__, __dir__)`` for ``package``, mapping each public name to its module.
+def lazy_exports(package: str, modules: Mapping[str, Sequence[str]]
+                 ) -> tuple[list[str], Callable, Callable]:
+    """``(__all__, __getattr__, __dir__)`` for ``package``.
 
-    ``exports`` maps a name to the fully qualified module that defines it.
+    ``modules`` maps each sub-module (its name inside ``package``) to the public names it
+    defines; ``__all__`` lists them in that order, and ``__getattr__`` imports a name's
+    sub-module on the name's first use.
     """
+    home = {name: f"{package}.{module}" for module, names in modules.items() for name in names}
 
     def __getattr__(name: str):
-        module = exports.get(name)
+        module = home.get(name)
         if module is None:
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
         return getattr(importlib.import_module(module), name)
 
     def __dir__() -> list[str]:
-        return sorted(set(exports) | set(importlib.import_module(package).__dict__))
+        return sorted(set(home) | set(importlib.import_module(package).__dict__))
 
-    return __getattr__, __dir__
+    return list(home), __getattr__, __dir__

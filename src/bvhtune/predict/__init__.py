@@ -15,18 +15,11 @@ returns ``self``, learned state with a trailing underscore, ``random_state``).
 
 from bvhtune.lazy import lazy_exports
 
-#: each public name and the module that defines it, imported on first use (bvhtune.lazy:
+#: each sub-module and the public names it defines, imported on first use (bvhtune.lazy:
 #: the estimators import scikit-learn, which a job that only reads their tables never needs)
-_EXPORTS = {
-    "memory_bytes": "bvhtune.predict.cost",
-    "query_time": "bvhtune.predict.cost",
-    "HybridStep": "bvhtune.predict.hybrid",
-    "HybridTuner": "bvhtune.predict.hybrid",
-    "NearestNeighbourPredictor": "bvhtune.predict.nearest",
-    "RBFFeatures": "bvhtune.predict.rbf",
-    "RBFGreedyGQ": "bvhtune.predict.rbf",
-    "RidgeOracle": "bvhtune.predict.rbf",
-    "argmax_agreement": "bvhtune.predict.rbf",
-}
-__all__ = list(_EXPORTS)
-__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+__all__, __getattr__, __dir__ = lazy_exports(__name__, {
+    "cost": ("memory_bytes", "query_time"),
+    "hybrid": ("HybridStep", "HybridTuner"),
+    "nearest": ("NearestNeighbourPredictor",),
+    "rbf": ("RBFFeatures", "RBFGreedyGQ", "RidgeOracle", "argmax_agreement"),
+})

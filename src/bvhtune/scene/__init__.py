@@ -10,22 +10,11 @@
 
 from bvhtune.lazy import lazy_exports
 
-#: each public name and the module that defines it, imported on first use (bvhtune.lazy)
-_EXPORTS = {
-    "load_scene": "bvhtune.scene.loader",
-    "SceneFileError": "bvhtune.scene.loader",
-    "SceneWarning": "bvhtune.scene.loader",
-    "Scene": "bvhtune.scene.model",
-    "Material": "bvhtune.scene.model",
-    "Environment": "bvhtune.scene.model",
-    "Camera": "bvhtune.scene.cameras",
-    "camera_path": "bvhtune.scene.cameras",
-    "read_cameras": "bvhtune.scene.cameras",
-    "write_cameras": "bvhtune.scene.cameras",
-    "INDICATOR_NAMES": "bvhtune.scene.indicators",
-    "compute_indicators": "bvhtune.scene.indicators",
-    "indicator_table": "bvhtune.scene.indicators",
-    "normalise_indicators": "bvhtune.scene.indicators",
-}
-__all__ = list(_EXPORTS)
-__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+#: each sub-module and the public names it defines, imported on first use (bvhtune.lazy)
+__all__, __getattr__, __dir__ = lazy_exports(__name__, {
+    "loader": ("load_scene", "SceneFileError", "SceneWarning"),
+    "model": ("Scene", "Material", "Environment"),
+    "cameras": ("Camera", "camera_path", "read_cameras", "write_cameras"),
+    "indicators": ("INDICATOR_NAMES", "compute_indicators", "indicator_table",
+                   "normalise_indicators"),
+})

@@ -23,20 +23,11 @@ These modules measure the whole trade, each as a tidy table the figures of
 
 from bvhtune.lazy import lazy_exports
 
-#: each public name and the module that defines it, imported on first use (bvhtune.lazy)
-_EXPORTS = {
-    "cumulative_search_time": "bvhtune.evaluate.tradeoff.common",
-    "iteration_caps": "bvhtune.evaluate.tradeoff.common",
-    "search_frames": "bvhtune.evaluate.tradeoff.common",
-    "frontier_rows": "bvhtune.evaluate.tradeoff.frontier",
-    "summarise_frontier": "bvhtune.evaluate.tradeoff.frontier",
-    "run_hybrid_paths": "bvhtune.evaluate.tradeoff.hybrid_run",
-    "summarise_hybrid_run": "bvhtune.evaluate.tradeoff.hybrid_run",
-    "run_model_size": "bvhtune.evaluate.tradeoff.model_size",
-    "summarise_model_size": "bvhtune.evaluate.tradeoff.model_size",
-    "measure_repeats": "bvhtune.evaluate.tradeoff.repeats",
-    "repeat_stability": "bvhtune.evaluate.tradeoff.repeats",
-    "summarise_repeats": "bvhtune.evaluate.tradeoff.repeats",
-}
-__all__ = list(_EXPORTS)
-__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+#: each sub-module and the public names it defines, imported on first use (bvhtune.lazy)
+__all__, __getattr__, __dir__ = lazy_exports(__name__, {
+    "common": ("cumulative_search_time", "iteration_caps", "search_frames"),
+    "frontier": ("frontier_rows", "summarise_frontier"),
+    "hybrid_run": ("run_hybrid_paths", "summarise_hybrid_run"),
+    "model_size": ("run_model_size", "summarise_model_size"),
+    "repeats": ("measure_repeats", "repeat_stability", "summarise_repeats"),
+})
