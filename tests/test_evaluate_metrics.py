@@ -219,32 +219,10 @@ def test_model_summary():
     assert summary.loc["nearest", "memory_bytes"] == 300
 
 
-def test_a_search_cheaper_than_the_predictor_breaks_even_on_its_real_curve():
-    """Search renders 10, 8, 8, 12 (T = 38, roofline 8) against a prediction of 10: the
-    extrapolation would say n* = (38 - 32) / (10 - 8) = 3, but the real cumulative curves
-    (0, 10, 18, 26, 38 against 0, 10, 20, 30, 40) last met at iteration 1."""
-    searches = pd.DataFrame(_search("s", 0, "render_time", [
-        _measurement(1.0, 10.0), _measurement(1.0, 8.0), _measurement(1.0, 8.0),
-        _measurement(1.0, 12.0)]))
-    recommended = pd.DataFrame([{"scene": "s", "camera": 0, **_measurement(1.0, 10.0)}])
-    predictions = pd.DataFrame([
-        _prediction(0, "nearest", "render_time", _measurement(1.0, 10.0)),
-        _prediction(0, "rbf", "render_time", _measurement(1.0, 9.0)),  # T > N t_p: after N
-    ])
-    m = predictor_metrics(predictions, searches, recommended).set_index("predictor")
-    assert float(break_even(38.0, 4, 8.0, 10.0)) == pytest.approx(3.0)
-    assert m.loc["nearest", "break_even"] == pytest.approx(1.0)
-    assert m.loc["nearest", "break_even_method"] == "search"
-    assert m.loc["nearest", "break_even_class"] == "break_even"
-    assert m.loc["rbf", "break_even"] == pytest.approx((38 - 32) / (9 - 8))
-    assert m.loc["rbf", "break_even_method"] == "extrapolated"
-
-
-def test_scaling_the_search_with_the_compared_values_changes_no_ratio():
-    """``search_scale`` (the confirmation's drift correction) multiplies T and the search's
-    curve alike: with t_p and t_roof scaled by the same factor every ratio, the overheads
-    and both break-even methods (on the curve and extrapolated) are unchanged, and T is
-    written back scaled."""
+@pytest.fixture
+def cheaper_search_case():
+    """Search renders 10, 8, 8, 12 (T = 38, roofline 8); recommended 10.  Predictions: NN
+    10 (the curves cross during the search), RBF 9 (T > N t_p: after N)."""
     searches = pd.DataFrame(_search("s", 0, "render_time", [
         _measurement(1.0, 10.0), _measurement(1.0, 8.0), _measurement(1.0, 8.0),
         _measurement(1.0, 12.0)]))
@@ -253,6 +231,28 @@ def test_scaling_the_search_with_the_compared_values_changes_no_ratio():
         _prediction(0, "nearest", "render_time", _measurement(1.0, 10.0)),
         _prediction(0, "rbf", "render_time", _measurement(1.0, 9.0)),
     ])
+    return predictions, searches, recommended
+
+
+def test_a_search_cheaper_than_the_predictor_breaks_even_on_its_real_curve(cheaper_search_case):
+    """Search renders 10, 8, 8, 12 (T = 38, roofline 8) against a prediction of 10: the
+    extrapolation would say n* = (38 - 32) / (10 - 8) = 3, but the real cumulative curves
+    (0, 10, 18, 26, 38 against 0, 10, 20, 30, 40) last met at iteration 1."""
+    m = predictor_metrics(*cheaper_search_case).set_index("predictor")
+    assert float(break_even(38.0, 4, 8.0, 10.0)) == pytest.approx(3.0)
+    assert m.loc["nearest", "break_even"] == pytest.approx(1.0)
+    assert m.loc["nearest", "break_even_method"] == "search"
+    assert m.loc["nearest", "break_even_class"] == "break_even"
+    assert m.loc["rbf", "break_even"] == pytest.approx((38 - 32) / (9 - 8))
+    assert m.loc["rbf", "break_even_method"] == "extrapolated"
+
+
+def test_scaling_the_search_with_the_compared_values_changes_no_ratio(cheaper_search_case):
+    """``search_scale`` (the confirmation's drift correction) multiplies T and the search's
+    curve alike: with t_p and t_roof scaled by the same factor every ratio, the overheads
+    and both break-even methods (on the curve and extrapolated) are unchanged, and T is
+    written back scaled."""
+    predictions, searches, recommended = cheaper_search_case
     single = predictor_metrics(predictions, searches, recommended)
     assert set(single["break_even_method"]) == {"search", "extrapolated"}
     base = single.loc[:, ["scene", "split", "camera", "predictor", "objective", "n_iterations",

@@ -195,6 +195,17 @@ def test_hybrid_run_input_errors(baseline):
     one = baseline.traces[baseline.traces["scene"] == SCENES[0]]
     with pytest.raises(ValueError, match="other scenes"):
         run_hybrid_paths(one, baseline.recommended, None, starts=["warm"])
+    with pytest.raises(ValueError, match="predictors must be among"):
+        run_hybrid_paths(baseline.traces, baseline.recommended, None, predictors=["oracle"])
+
+
+def test_the_run_offers_exactly_the_models_the_hybrid_tuner_exploits():
+    """The run and its CLI check predictors against the evaluation's PREDICTORS (light to
+    import); the tuner checks them against its own EXPLOIT_MODELS: the two must agree."""
+    from bvhtune.evaluate.protocol import PREDICTORS
+    from bvhtune.predict.hybrid import EXPLOIT_MODELS
+
+    assert tuple(PREDICTORS) == tuple(EXPLOIT_MODELS)
 
 
 # -- study 3: model size -------------------------------------------------------------------
