@@ -150,8 +150,8 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
     """Measuring jobs (probe, tune, evaluate and its runs under the other camera
     normalisations, and the trade studies that render: the
     hybrid run, model size, repeats) never run beside another job: they claim all the cores
-    given and timing=1 (registered as 1 by default); the preview renders with every core
-    too; everything else only computes."""
+    given and timing=1 (registered as 1 by default); the preview renders on one thread (so
+    two run side by side), and everything else only computes."""
     jobs = dry_run(tmp_path, cores=2)
     seen = set()
     for rule, block in _job_blocks(jobs["_text"]):
@@ -166,7 +166,7 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
         else:
             assert "timing=" not in block, block
         if rule == "preview":
-            assert "threads: 2" in block, block
+            assert "threads: 2" not in block, block  # one thread: Snakemake prints no line
     assert {"evaluate", "probe", "tune", "tradeoff_hybrid_run", "tradeoff_repeats", "confirm",
             "confirm_trade", "confirm_frame_size"} <= seen
     # the evaluation under the other camera normalisations renders too

@@ -72,7 +72,6 @@ def _load(module):
 
 
 contracts = _load("contracts")
-atomic = _load("atomic")
 scene_detail_module = _load("scene/detail")
 
 
@@ -468,20 +467,11 @@ def every_result():
     return list(dict.fromkeys(files))
 
 
-def write_text(text, path, log):
-    """Write a local rule's text result atomically (bvhtune.atomic, as every other result),
-    and say so in its log."""
-    target = atomic.write_text_atomic(path, text)
-    Path(log).parent.mkdir(parents=True, exist_ok=True)
-    Path(log).write_text(f"wrote {target} ({len(text)} bytes)\n")
-
-
-def write_config(values, path, log):
-    """Write the configuration as YAML."""
+def config_yaml(values):
+    """The configuration as YAML (Snakemake's config types as plain YAML)."""
     import json
 
-    plain = json.loads(json.dumps(values))  # Snakemake's config types -> plain YAML
-    write_text(yaml.safe_dump(plain, sort_keys=False), path, log)
+    return yaml.safe_dump(json.loads(json.dumps(values)), sort_keys=False)
 
 
 # -- confirmation (issue 15) --------------------------------------------------------------

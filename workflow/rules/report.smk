@@ -9,10 +9,15 @@ rule resolved_config:
     log:
         f"{RESULTS}/logs/config.log",
     localrule: True
+    conda:
+        CONDA_ENV
     params:
-        config=config,
-    run:
-        write_config(params.config, output[0], log[0])
+        text=config_yaml(config),
+    # written by the shell, atomically (a temporary file, then a rename): a `run:` directive
+    # is spawned as a new Snakemake process that parses the whole workflow again (about 3 s)
+    shell:
+        "printf '%s' {params.text:q} > {output:q}.tmp && mv {output:q}.tmp {output:q}"
+        " && echo wrote {output:q} > {log:q}"
 
 
 rule summary:

@@ -1,6 +1,7 @@
 # Scenes, camera paths and the 17 indicators (§5.2.1, Table 2), and a preview render of
-# every scene.  Everything here only computes, except the preview, which renders with
-# every core (it is not a measurement, but it would disturb one running beside it).
+# every scene.  Everything here only computes.  The preview renders on one thread: it is
+# not a measurement, and a timing job claims every core, so nothing runs beside one anyway;
+# two previews (or a preview and a figure) run side by side instead of one after another.
 
 
 rule cameras:
@@ -75,7 +76,7 @@ rule preview:
         f"{RESULTS}/logs/{{scene}}/preview.log",
     conda:
         CONDA_ENV
-    threads: timing_threads()
+    threads: 1
     params:
         detail=detail_argument,
         camera=PREVIEW["camera"],
@@ -86,7 +87,8 @@ rule preview:
     shell:
         "bvhtune render --scene {input.scene} {params.detail} --cameras {input.cameras}"
         " --camera {params.camera} --spp {params.spp} --width {params.width}"
-        " --height {params.height} --max-bounces {params.bounces} --out {output.image}"
+        " --height {params.height} --max-bounces {params.bounces} --threads {threads}"
+        " --out {output.image}"
         " --json > {output.info} 2> {log}"
 
 
@@ -102,5 +104,9 @@ rule scene:
     log:
         f"{RESULTS}/logs/{{scene}}/results.log",
     localrule: True
-    run:
-        write_text("".join(f"{path}\n" for path in input), output[0], log[0])
+    conda:
+        CONDA_ENV
+    # written by the shell, atomically, as resolved_config (report.smk)
+    shell:
+        "printf '%s\\n' {input:q} > {output:q}.tmp && mv {output:q}.tmp {output:q}"
+        " && echo wrote {output:q} > {log:q}"

@@ -39,7 +39,12 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   the triangle's indices and vertices (two dependent cache misses per hit ray: +6–21%);
 * the kernels read the BVH through data pointers (``_view``), taken once per chunk of rays
   or image tile: numba takes a reference (two atomic operations) on every array it binds,
-  which per ray cost about a third of the traversal time.
+  which per ray cost about a third of the traversal time;
+* the two traversal bodies (``_closest_hit``, ``_any_hit``) are ordinary numba functions,
+  called from their wrappers, not inlined into each at numba's IR level
+  (``inline="always"``): numba copies and retypes an inlined body at every call site, which
+  for these two took 28 of the renderer's 82 s of first compile (three widths), and the
+  frames measured the same either way (docs/bvh.md, 2026-12-24).
 
 The float32 box test is *conservative*: each slab distance is moved outwards by a per-ray
 bound on its rounding error (``_BOX_ERROR``, see ``_ray_constants``), the query interval is
@@ -644,7 +649,7 @@ def _view(bvh):
             _data_pointer(bvh.blocks), _data_pointer(bvh.block_prims), _data_pointer(bvh.leaf_block))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """Closest hit of one ray on a ``_view`` of the BVH; see :func:`ray_closest_hit`.
 
@@ -788,7 +793,7 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     return best_t, best_prim, best_u, best_v, best_at
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """Occlusion of one ray on a ``_view`` of the BVH; see :func:`ray_any_hit`."""
     (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref,
