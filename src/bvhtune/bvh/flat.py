@@ -40,6 +40,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from . import cache_lock  # noqa: F401  (numba's cache writes serialised across processes)
+
 __all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of", "leaf_codes", "node_dtype", "pack_nodes",
            "NODE_ROWS", "REF_ROW", "CODE_ROW", "LEAF_COUNT_BITS"]
 

@@ -63,6 +63,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.linear_model import Ridge
 from sklearn.utils.validation import check_is_fitted
 
+from bvhtune.bvh import cache_lock  # noqa: F401  (numba's cache writes serialised)
 from bvhtune.predict.nearest import as_finite_matrix
 
 __all__ = [

@@ -21,6 +21,8 @@ from pathlib import Path
 
 from numba.core.registry import CPUDispatcher
 
+from bvhtune.bvh import cache_lock  # noqa: F401  (numba's cache writes serialised)
+
 _RENDER_DIR = Path(__file__).resolve().parent
 _BVH_DIR = _RENDER_DIR.parent / "bvh"
 #: files whose code the render kernels compile in
