@@ -1,18 +1,7 @@
-# Issue 12, 2026-12-20: bench-trace on the bunny (subdivided once) and the car stand-in for
-# Table 1's recommended tree and BVH4/BVH8 with leaves of at most 4 (each record also holds
-# the embree-like tree at the same width: kernel_ratio), then bench-render on every stand-in.
-# One thread each side, runners interleaved in rounds, medians; the load average is printed
-# before every run (the machine is shared: only the same-run ratios are comparable).
+# Issue 12, 2026-12-20: the targets (traversal-targets.sh), then an A/B against the previous
+# kernels (924f190).
 cd "$(dirname "$0")/../.."
-for C in '{}' '{"branchingFactor": 4, "maxLeafSize": 4}' '{"branchingFactor": 8, "maxLeafSize": 4}'; do
-  echo "=== bunny $C $(cat /proc/loadavg)"
-  .venv/bin/bvhtune bench-trace --mesh scenes/meshes/bunny.obj --subdivide 1 --config "$C" --repeats 9 --compact-json
-  echo "=== car $C $(cat /proc/loadavg)"
-  .venv/bin/bvhtune bench-trace --scene scenes/car.yaml --config "$C" --repeats 9 --compact-json
-done
-echo "=== render $(cat /proc/loadavg)"
-.venv/bin/bvhtune bench-render --repeats 5 --compact-json
-echo "=== done $(cat /proc/loadavg)"
+bash docs/benchmarks/traversal-targets.sh
 echo "=== A/B against the previous kernels (924f190) $(cat /proc/loadavg)"
 .venv/bin/python docs/benchmarks/traversal-ab-2026-12-20.py
 echo "=== A/B done $(cat /proc/loadavg)"

@@ -11,8 +11,12 @@ That happens here: the workflow runs two non-timing jobs side by side (two previ
 fresh install, compile the renderer together), and the tests run two workers on one cache.
 So every save takes an exclusive ``flock`` on a lock file beside the index, and numba's own
 ``save`` then reads the index under it.  Importing this module installs the lock (once per
-process); every module that defines cached kernels imports it.  If numba's internals change
-so that there is no ``IndexDataCacheFile.save``, nothing is patched and a warning says so.
+process); every module that defines cached kernels imports it, directly (``flat``,
+``predict.rbf``) or through ``flat`` (the other BVH modules) or ``render._kernel_cache``
+(the render modules), so the lock is in place before any of them compiles.  Not imported by
+the package itself: jobs that never compile (figures, metrics) do not pay numba's import.
+If numba's internals change so that there is no ``IndexDataCacheFile.save``, nothing is
+patched and a warning says so.
 """
 
 from __future__ import annotations

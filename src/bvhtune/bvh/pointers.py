@@ -13,8 +13,6 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from . import cache_lock  # noqa: F401  (numba's cache writes serialised across processes)
-
 __all__ = ["as_int32_ptr", "as_int64_ptr", "as_float32_ptr", "as_voidptr", "call_thread_local_alloc"]
 
 

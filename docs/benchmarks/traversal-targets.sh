@@ -1,9 +1,9 @@
-# Issue 12, 2026-12-24: the measurement docs/bvh.md owed, taken while the machine was quiet
-# (nothing else of ours running; the load average is printed before every run).  Same runs as
-# traversal-2026-12-20.sh without its A/B: bench-trace on the bunny (subdivided once) and the
-# car stand-in for Table 1's recommended tree (BVH2) and BVH4/BVH8 with leaves of at most 4
-# (each record also holds the embree-like tree at the same width: kernel_ratio), then
-# bench-render on every stand-in.  One thread each side, rounds interleaved, medians.
+# Issue 12's targets, measured: bench-trace on the bunny (subdivided once) and the car stand-in
+# for Table 1's recommended tree (BVH2) and BVH4/BVH8 with leaves of at most 4 (each record also
+# holds the embree-like tree at the same width: kernel_ratio), then bench-render on every
+# stand-in.  One thread each side, rounds interleaved, medians; the load average is printed
+# before every run (the machine is shared: only the same-run ratios are comparable).
+# The runs of 2026-12-15, 2026-12-20 (before its A/B) and 2026-12-24 are this script's output.
 cd "$(dirname "$0")/../.."
 for C in '{}' '{"branchingFactor": 4, "maxLeafSize": 4}' '{"branchingFactor": 8, "maxLeafSize": 4}'; do
   echo "=== bunny $C $(cat /proc/loadavg)"
