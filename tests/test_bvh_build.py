@@ -134,24 +134,45 @@ def test_morton_ignores_the_sah_parameters(bunny):
             np.testing.assert_array_equal(a, b)
 
 
-def test_static_changes_the_layout_not_the_tree(bunny):
+def preorder(bvh):
+    """The inner nodes in depth-first preorder, children in lane order (iterative walk)."""
+    lanes = np.isfinite(bvh.child_bounds[:, 0, :])
+    order, stack = [], [0]
+    while stack:
+        node = stack.pop()
+        order.append(node)
+        stack.extend(int(r) for r in bvh.child_ref[node][lanes[node]][::-1] if r >= 0)
+    return order
+
+
+def lane_areas(bvh):
+    lanes = np.isfinite(bvh.child_bounds[:, 0, :])
+    boxes = np.where(lanes[:, None, :], bvh.child_bounds, 0.0).astype(np.float64)
+    ext = np.moveaxis(boxes[:, 3:] - boxes[:, :3], 1, 2)
+    return lanes, ext[..., 0] * ext[..., 1] + ext[..., 1] * ext[..., 2] + ext[..., 2] * ext[..., 0]
+
+
+def test_static_changes_the_child_order_not_the_tree(bunny):
     dynamic, d_stats = build_and_check(bunny, BuildConfig(branchingFactor=4))
     static, s_stats = build_and_check(bunny, BuildConfig(branchingFactor=4, static=True))
     assert d_stats["nodes"] == s_stats["nodes"] and d_stats["sah_cost"] == pytest.approx(s_stats["sah_cost"])
     assert not np.array_equal(dynamic.child_ref, static.child_ref)
-    # static: the lanes of every node are ordered by decreasing surface area
-    lanes = np.isfinite(static.child_bounds[:, 0, :])
-    boxes = np.where(lanes[:, None, :], static.child_bounds, 0.0).astype(np.float64)
-    ext = np.moveaxis(boxes[:, 3:] - boxes[:, :3], 1, 2)
-    area = ext[..., 0] * ext[..., 1] + ext[..., 1] * ext[..., 2] + ext[..., 2] * ext[..., 0]
-    for node in range(len(static.child_ref)):
-        a = area[node][lanes[node]]
-        assert (np.diff(a) <= 1e-6 * a[0]).all()
-    # and the layout is depth-first: a node's first inner child directly follows it
-    first_inner = [next((r for r in static.child_ref[n][lanes[n]] if r >= 0), None)
-                   for n in range(len(static.child_ref))]
-    followed = [c == n + 1 for n, c in enumerate(first_inner) if c is not None]
-    assert all(followed)
+    # static: the lanes of every node are ordered by decreasing surface area; dynamic keeps
+    # the builder's order, which is not that order everywhere
+    unsorted = 0
+    for bvh in (static, dynamic):
+        lanes, area = lane_areas(bvh)
+        for node in range(len(bvh.child_ref)):
+            a = area[node][lanes[node]]
+            if bvh is static:
+                assert (np.diff(a) <= 1e-6 * a[0]).all()
+            else:
+                unsorted += not (np.diff(a) <= 1e-6 * a[0]).all()
+    assert unsorted > 0
+    # both are laid out in depth-first preorder: node numbers are the order of a depth-first
+    # walk, so a node's first inner child is the next record and a subtree is one range
+    for bvh in (dynamic, static):
+        assert preorder(bvh) == list(range(len(bvh.child_ref)))
 
 
 def test_compact_trades_memory_for_gathers(bunny):

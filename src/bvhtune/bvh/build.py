@@ -255,26 +255,31 @@ def _write_leaf(ptr, leaf, next_ref, leaf_offset, leaf_count, prim_ref):
 
 
 @njit(cache=True)
-def _flatten(root, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, depth_first):
+def _flatten(root, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, sort_lanes):
     """Copy the pointer tree into the wide-node arrays (see :mod:`bvhtune.bvh.flat`).
 
-    Nodes are numbered when they are taken from the work list: breadth-first for dynamic
-    scenes (cheap, builder order), depth-first preorder with each node's children sorted by
-    decreasing surface area for static scenes, which keeps a subtree together in memory and
-    lets shadow rays try the largest child first.  ``child_bounds`` arrives filled with +inf,
-    so unused lanes are boxes no ray enters.
+    Inner nodes are numbered in depth-first preorder, so a node's first inner child is the
+    next record and a subtree stays together in memory: a ray descending the tree mostly
+    reads neighbouring records.  Against the breadth-first numbering used until 2026-12-24
+    that made traversal 1.07-1.20x faster on the bunny's BVH2 and BVH4 trees (the same
+    kernel in one process; docs/bvh.md), with the same hits and the same visits.  Leaves are
+    numbered as their parents are written, so a node's leaf blocks are neighbours too.
+
+    ``sort_lanes`` (static scenes) orders each node's children by decreasing surface area,
+    so shadow rays try the largest child first; otherwise the lanes keep the builder's
+    order.  ``child_bounds`` arrives filled with +inf, so unused lanes are boxes no ray
+    enters.
     """
     head = as_int32_ptr(root)
     if head[0] == _TAG_LEAF:  # the whole tree is one leaf
         _write_leaf(root, 0, 0, leaf_offset, leaf_count, prim_ref)
         return
     n_inner = child_ref.shape[0]
-    # work list of (pointer, parent node, parent lane): a stack (depth-first) or a queue
+    # work stack of (pointer, parent node, parent lane)
     work_ptr = np.empty(n_inner, np.int64)
     work_parent = np.empty(n_inner, np.int64)
     work_lane = np.empty(n_inner, np.int64)
-    head_i = 0
-    tail_i = 1
+    top = 1
     work_ptr[0] = root
     work_parent[0] = -1
     work_lane[0] = 0
@@ -283,31 +288,26 @@ def _flatten(root, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, d
     next_ref = 0
     order = np.empty(8, np.int64)
     areas = np.empty(8, np.float64)
-    while tail_i > head_i:
-        if depth_first:
-            tail_i -= 1
-            at = tail_i
-        else:
-            at = head_i
-            head_i += 1
-        ptr = work_ptr[at]
+    while top > 0:
+        top -= 1
+        ptr = work_ptr[top]
         node = next_inner
         next_inner += 1
-        if work_parent[at] >= 0:
-            child_ref[work_parent[at], work_lane[at]] = node
+        if work_parent[top] >= 0:
+            child_ref[work_parent[top], work_lane[top]] = node
         head = as_int32_ptr(ptr)
         words = as_int64_ptr(ptr)
         fl = as_float32_ptr(ptr)
         n = head[1]
         for i in range(n):
             order[i] = i
-            if depth_first:
+            if sort_lanes:
                 b = _BOUNDS_FLOAT + 6 * i
                 ex = fl[b + 3] - fl[b + 0]
                 ey = fl[b + 4] - fl[b + 1]
                 ez = fl[b + 5] - fl[b + 2]
                 areas[i] = ex * ey + ey * ez + ez * ex
-        if depth_first:
+        if sort_lanes:
             # insertion sort of the lanes by decreasing area (n <= 8)
             for i in range(1, n):
                 j = i
@@ -326,15 +326,15 @@ def _flatten(root, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, d
                 child_ref[node, lane] = -1 - next_leaf
                 next_ref = _write_leaf(child, next_leaf, next_ref, leaf_offset, leaf_count, prim_ref)
                 next_leaf += 1
-        # queue the inner children; depth-first pushes in reverse so lane 0 comes next
+        # push the inner children in reverse, so that lane 0's comes next
         for step in range(n):
-            lane = n - 1 - step if depth_first else step
+            lane = n - 1 - step
             child = words[_CHILD_WORD + order[lane]]
             if as_int32_ptr(child)[0] != _TAG_LEAF:
-                work_ptr[tail_i] = child
-                work_parent[tail_i] = node
-                work_lane[tail_i] = lane
-                tail_i += 1
+                work_ptr[top] = child
+                work_parent[top] = node
+                work_lane[top] = lane
+                top += 1
 
 
 # --- public entry point ----------------------------------------------------------------------

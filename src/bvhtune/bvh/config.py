@@ -9,8 +9,8 @@ three flags are realised as follows (see README, "The eleven parameters"):
 
 * ``static``  -> ``buildFlags``: ``static=False`` passes ``RTC_BUILD_FLAG_DYNAMIC`` (the scene
   is rebuilt every frame), ``static=True`` passes ``RTC_BUILD_FLAG_NONE`` and additionally
-  spends build time on a static-scene node layout (depth-first, children ordered by surface
-  area) that traversal benefits from.
+  spends build time ordering every node's children by decreasing surface area (shadow rays
+  try the largest child first).  Both lay the nodes out depth-first.
 * ``compact`` -> leaf storage: ``True`` keeps leaves index-only (vertices gathered at hit
   time, less memory); ``False`` precomputes per-leaf triangle data (faster, more memory).
 * ``robust``  -> intersection: ``True`` uses the watertight ray/triangle test, ``False``

@@ -248,7 +248,7 @@ def bvh_stats(bvh: FlatBVH) -> dict:
     boxes = np.moveaxis(bvh.child_bounds, 1, 2).astype(np.float64)  # (inner, width, 6)
     depth = 1
     if n_inner:
-        # breadth-first over inner nodes: children always come after their parent
+        # inner nodes in index order: a child always comes after its parent (preorder)
         inner_depth = np.zeros(n_inner, np.int64)
         leaf_depth = np.zeros(len(bvh.leaf_count), np.int64)
         for node in range(n_inner):
