@@ -172,10 +172,13 @@ def test_bench_trace_on_a_single_triangle_compares_real_hits():
     assert record["tie_fraction"] == 0.0  # one triangle: nothing to tie with
     assert record["disagree_fraction"] <= 1e-3
     for key in ("ratio", "ratio_nonrobust", "kernel_ratio", "kernel_ratio_nonrobust",
-                "build_ratio", "build_ratio_embree_like"):
+                "ratio_warm", "kernel_ratio_warm", "build_ratio", "build_ratio_embree_like"):
         assert record[key] > 0 and np.isfinite(record[key])
     assert record["embree_like_config"]["sahBlockSize"] == 4
-    assert len(record["raw_seconds"]["cpu"]["ours"]) == 1
+    # every round times each runner twice: the interleaved (cold) call and a warm repeat
+    for clock in ("cpu", "cpu_warm", "wall_warm"):
+        assert len(record["raw_seconds"][clock]["ours"]) == 1
+        assert set(record["raw_seconds"][clock]) == set(record["raw_seconds"]["cpu"])
 
 
 def test_compare_hits_separates_ties_from_disagreements():

@@ -1,8 +1,8 @@
 """Node layout A/B (docs/bvh.md, "Node layout"): breadth-first against depth-first numbering.
 
-The same compiled kernels in one process (so numba's code placement, which moves a module's
-speed by 10-20% between processes, is the same for both), on trees that differ only in the
-order of their records: ``bfs`` numbers the inner nodes breadth-first (the layout of
+The same compiled kernels in one process, on trees that differ only in the order of their
+records (every timed call follows another tree or embreex, so all are equally cold; the warm
+check is ``layout_warm.py``): ``bfs`` numbers the inner nodes breadth-first (the layout of
 ``static=False`` until 2026-12-24, rebuilt here by ``_flatten_bfs``), ``dfs`` is the
 package's ``_flatten`` (depth-first preorder, lanes in builder order).  Prints, per tree,
 embreex's time over ours for both layouts and checks that hits, counters and images are the

@@ -11,6 +11,10 @@ Usage (from the repository root, the copies in a folder on PYTHONPATH)::
 test one change).  Same trees, same 100k incoherent rays (bunny subdivided once), one
 thread, embreex robust as the reference; rounds interleave all runners in a rotated order,
 CPU time of the calling thread, medians of 9.  MODE=any times trace_any.
+
+Note (2026-12-24): in these rounds ``base`` always runs right after embreex, i.e. with its tree
+partly pushed out of the caches, and the copies after each other on the same tree; that, not
+code placement, made ``base`` look 10-20% slower (docs/bvh.md, "Cold and warm caches").
 """
 import sys, time, importlib, json
 import numpy as np, numba, trimesh

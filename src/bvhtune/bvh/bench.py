@@ -19,6 +19,11 @@ Records:
 * ``kernel_ratio``: the same, with our kernel on the *embree-like* tree at the same
   branching factor (``EMBREE_LIKE``: leaves of about four triangles, as Embree's own scene
   builder makes), which separates the kernel's speed from the tree's;
+* ``ratio_warm``, ``kernel_ratio_warm``: the same from a second call made at once after each
+  timed one.  In the rounds every call follows another runner's data structure, which has
+  pushed part of its own out of the caches; on a tree of several MB that first call is
+  1.1-1.3x slower than the warm one, and by different amounts for Embree and for us
+  (docs/bvh.md, "Cold and warm caches"), so both are reported;
 * ``tie_fraction``: rays where we hit another triangle than Embree at the same distance
   (coplanar duplicates, shared edges), ``disagree_fraction`` every other difference (a
   different triangle or distance, or a hit against a miss); distances are the same within
@@ -192,6 +197,10 @@ def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, thread
         names = list(runners)
         cpu = {name: [] for name in names}
         wall = {name: [] for name in names}
+        # each runner also at once a second time: warm, its data still in the caches, where
+        # the first call follows another runner's data structure (see ``bench_trace``)
+        cpu_warm = {name: [] for name in names}
+        wall_warm = {name: [] for name in names}
         builds = {"build": [], "build_embree_like": [], "embree_commit": [],
                   "embree_commit_embree_like": []}
         build_wall = {name: [] for name in builds}
@@ -200,6 +209,9 @@ def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, thread
                 results[name], (c, w) = _timed(runners[name], clocks)
                 cpu[name].append(c)
                 wall[name].append(w)
+                _, (c, w) = _timed(runners[name], clocks)
+                cpu_warm[name].append(c)
+                wall_warm[name].append(w)
             bvh, (c, w) = _timed(lambda: build_bvh(vertices, triangles, config, threads=threads),
                                  clocks)
             builds["build"].append(c)
@@ -216,6 +228,7 @@ def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, thread
         numba.set_num_threads(previous_threads)
 
     med = {name: float(np.median(x)) for name, x in cpu.items()}
+    warm = {name: float(np.median(x)) for name, x in cpu_warm.items()}
     med_build = {name: float(np.median(x)) for name, x in builds.items()}
     ref = results["embree_robust"]
     ours = results["ours"]
@@ -238,6 +251,8 @@ def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, thread
         "ratio_nonrobust": med["embree_nonrobust"] / med["ours"],
         "kernel_ratio": med["embree_robust"] / med["ours_embree_like"],
         "kernel_ratio_nonrobust": med["embree_nonrobust"] / med["ours_embree_like"],
+        "ratio_warm": warm["embree_robust"] / warm["ours"],
+        "kernel_ratio_warm": warm["embree_robust"] / warm["ours_embree_like"],
         **agreement,
         "embree_like_disagree_fraction": agreement_like["disagree_fraction"],
         "build_s": med_build["build"],
@@ -251,5 +266,6 @@ def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, thread
         "node_visits_per_ray": ours["node_visits"] / n_rays,
         "triangle_tests_per_ray": ours["triangle_tests"] / n_rays,
         "tree": {k: v for k, v in bvh_stats(bvh).items() if k != "leaf_size_histogram"},
-        "raw_seconds": {"cpu": cpu, "wall": wall, "build_cpu": builds, "build_wall": build_wall},
+        "raw_seconds": {"cpu": cpu, "wall": wall, "cpu_warm": cpu_warm, "wall_warm": wall_warm,
+                        "build_cpu": builds, "build_wall": build_wall},
     }
