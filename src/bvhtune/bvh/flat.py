@@ -19,6 +19,9 @@ array (``node_refs[node, REF_ROW, lane]``).  ``child_bounds`` (inner nodes, 6, w
 ``child_ref`` (inner nodes, width) are views of the ``bounds`` and ``refs`` fields.
 ``width`` is the configuration's branching factor; a node with fewer children pads its
 remaining lanes with a box at +infinity, which no ray enters (reference 0, never followed).
+Inner nodes are numbered in depth-first preorder (``build._flatten``): node 0 is the root, a
+node's first inner child is the next record, and leaves are numbered in the order their
+parents are written.
 
 Leaf ``i`` holds the ``leaf_count[i]`` triangle references ``prim_ref[leaf_offset[i]:...]``;
 with spatial splits (quality 3) a triangle can be referenced from several leaves.
