@@ -34,6 +34,9 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   front of it, as a conservative filter with a rigorous error bound (hits bitwise the same),
   measured no faster: the leaves are bound by memory latency, not arithmetic (docs/bvh.md,
   docs/benchmarks/float32-filter-2026-12-20.patch);
+* in closest-hit traversal, a leaf child the box test finds has its first block prefetched
+  (``_prefetch_block``) before the traversal gets to it (+2-6% on the bunny's BVH4/BVH8
+  trees, about +1% on BVH2; in any-hit traversal it measured no faster and is not used);
 * ``trace_closest`` computes the geometric normal from the hit's leaf block (the same
   float32 vertices, so the same normal), which the test has just read, instead of gathering
   the triangle's indices and vertices (two dependent cache misses per hit ray: +6–21%);
@@ -198,6 +201,41 @@ def _child(typingctx, nodes, node, lane):
         return builder.load(builder.gep(words, [at]))
 
     return types.int32(nodes, node, lane), codegen
+
+
+@intrinsic
+def _prefetch_block(typingctx, blocks, code):
+    """Prefetch the three cache lines of a leaf's first Triangle4 block (``code`` < 0, a
+    kernel reference as in ``_child``).
+
+    Issued when a node's box test finds the leaf, so that the block's lines, mostly a miss
+    to L3 or memory, are on their way while the traversal gets to it (at once, or after the
+    near subtree when the leaf was pushed).  A prefetch never faults and changes no result.
+    Measured in closest-hit traversal: +2-6% on the bunny's BVH8 and BVH4 trees, about +1% on
+    its BVH2 tree; in any-hit traversal no faster, so not used there (docs/bvh.md).
+    """
+    if not (isinstance(blocks, types.CPointer) and isinstance(code, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        i8p = ir.IntType(8).as_pointer()
+        i32, i64 = ir.IntType(32), ir.IntType(64)
+        ref = context.cast(builder, args[1], signature.args[1], types.int64)
+        first = builder.ashr(builder.sub(ir.Constant(i64, -1), ref),
+                             ir.Constant(i64, LEAF_COUNT_BITS))
+        at = builder.mul(first, ir.Constant(i64, BLOCK_ROWS * BLOCK_LANES * 4))
+        data = builder.bitcast(args[0], i8p)
+        prefetch = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
+            "llvm.prefetch.p0")
+        for line in range(BLOCK_ROWS * BLOCK_LANES * 4 // 64):
+            address = builder.gep(data, [builder.add(at, ir.Constant(i64, 64 * line))])
+            # read, keep in all cache levels, data cache
+            builder.call(prefetch, [address, ir.Constant(i32, 0), ir.Constant(i32, 3),
+                                    ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return types.none(blocks, code), codegen
 
 
 @intrinsic
@@ -691,6 +729,8 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 lane0 = _cttz(mask)
                 mask &= mask - 1
                 child0 = _child(nodes, node, lane0)
+                if child0 < 0 and not compact:
+                    _prefetch_block(blocks, child0)
                 if mask == 0:
                     node = child0
                     continue
@@ -698,6 +738,8 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 lane1 = _cttz(mask)
                 mask &= mask - 1
                 child1 = _child(nodes, node, lane1)
+                if child1 < 0 and not compact:
+                    _prefetch_block(blocks, child1)
                 d0 = dist[lane0]
                 d1 = dist[lane1]
                 if mask == 0:
