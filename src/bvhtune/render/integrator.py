@@ -131,155 +131,6 @@ def _record(record, rec_rays, rec_kind, slot, kind, ox, oy, oz, dx, dy, dz, tmin
         rec_kind[slot] = kind
 
 
-@njit(cache=True)
-def _trace_path(bvh, view, alpha, mats, tex, uvs, lights, tri_material, key, ox, oy, oz, dx, dy,
-                dz, max_bounces, mode, scene_scale, counters, record, rec_rays, rec_kind,
-                rec_base):
-    """Radiance (r, g, b) arriving at the camera along one camera ray (see module docstring).
-
-    ``view`` is ``bvh_view(bvh)`` and ``alpha`` the cut-outs' ``alpha_view`` (or None), taken
-    once per tile: the traversal reads the BVH through them.  ``tex`` is the scene's
-    TextureTable, ``uvs`` its texture coordinates per vertex.
-    """
-    verts = bvh.vertices
-    tris = bvh.triangles
-    n_lights = lights.triangles.shape[0]
-    tr, tg, tb = 1.0, 1.0, 1.0          # path throughput
-    lr, lg, lb = 0.0, 0.0, 0.0          # radiance gathered
-    prev_pdf = 0.0                      # solid-angle pdf of the BSDF ray just traced
-    prev_delta = True                   # camera rays count emission fully
-    slot = rec_base
-    for bounce in range(max_bounces + 1):
-        counters[COUNTER_RAYS] += 1
-        _record(record, rec_rays, rec_kind, slot, RAY_CLOSEST, ox, oy, oz, dx, dy, dz,
-                0.0, np.inf)
-        slot += 1
-        t, prim, hu, hv = ray_closest_hit_masked_view(view, alpha, ox, oy, oz, dx, dy, dz, 0.0,
-                                                      np.inf, counters)
-        if prim < 0:
-            er, eg, eb = environment_radiance(lights, dy)
-            lr += tr * er
-            lg += tg * eg
-            lb += tb * eb
-            break
-        # hit point and geometric normal from the triangle (independent of the BVH layout)
-        px, py, pz = ox + t * dx, oy + t * dy, oz + t * dz
-        a = verts[tris[prim, 0]]
-        b = verts[tris[prim, 1]]
-        c = verts[tris[prim, 2]]
-        ax, ay, az = np.float64(a[0]), np.float64(a[1]), np.float64(a[2])
-        e1x, e1y, e1z = b[0] - ax, b[1] - ay, b[2] - az
-        e2x, e2y, e2z = c[0] - ax, c[1] - ay, c[2] - az
-        gx = e1y * e2z - e1z * e2y
-        gy = e1z * e2x - e1x * e2z
-        gz = e1x * e2y - e1y * e2x
-        glen = math.sqrt(gx * gx + gy * gy + gz * gz)
-        if glen == 0.0:
-            break  # a degenerate triangle has no normal: end the path
-        gx, gy, gz = gx / glen, gy / glen, gz / glen
-        m = tri_material[prim]
-        kind = mats.kind[m]
-        ti = mats.texture[m]
-        if ti >= 0:
-            # the colour map at the hit's texture coordinates (barycentric interpolation)
-            w = 1.0 - hu - hv
-            ia, ib, ic = tris[prim, 0], tris[prim, 1], tris[prim, 2]
-            ar, ag, ab = texture_rgb(
-                tex, ti, w * uvs[ia, 0] + hu * uvs[ib, 0] + hv * uvs[ic, 0],
-                w * uvs[ia, 1] + hu * uvs[ib, 1] + hv * uvs[ic, 1])
-        else:
-            ar, ag, ab = mats.albedo[m, 0], mats.albedo[m, 1], mats.albedo[m, 2]
-        cos_front = -(dx * gx + dy * gy + dz * gz)     # > 0: the ray hit the front face
-        if kind == EMISSIVE and cos_front > 0.0:
-            weight = 1.0
-            if not prev_delta:
-                if mode == MODE_LIGHT:
-                    weight = 0.0
-                elif mode == MODE_MIS:
-                    pdf_light = lights.pdf_area[prim] * t * t / cos_front
-                    weight = power_heuristic(prev_pdf, pdf_light)
-            if weight > 0.0:
-                lr += tr * mats.emission[m, 0] * weight
-                lg += tg * mats.emission[m, 1] * weight
-                lb += tb * mats.emission[m, 2] * weight
-        if bounce == max_bounces:
-            break
-        # shading frame: two-sided surfaces face the incoming ray; glass keeps its normal
-        if kind != DIELECTRIC and cos_front < 0.0:
-            nx, ny, nz = -gx, -gy, -gz
-        else:
-            nx, ny, nz = gx, gy, gz
-        sx, sy, sz, qx, qy, qz = shading_frame(nx, ny, nz)
-        wox = -(dx * sx + dy * sy + dz * sz)
-        woy = -(dx * qx + dy * qy + dz * qz)
-        woz = -(dx * nx + dy * ny + dz * nz)
-        offset = RAY_OFFSET * (max(abs(px), abs(py), abs(pz)) + scene_scale)
-
-        # next-event estimation: one point on one area light, one shadow ray
-        if mode != MODE_BSDF and n_lights > 0 and not is_delta(kind):
-            ltri, lx, ly, lz, lnx, lny, lnz, pdf_area = sample_area_light(
-                lights, verts, tris,
-                sample_uniform(key, dimension(bounce, DIM_LIGHT_SELECT)),
-                sample_uniform(key, dimension(bounce, DIM_LIGHT_U)),
-                sample_uniform(key, dimension(bounce, DIM_LIGHT_V)))
-            wx, wy, wz = lx - px, ly - py, lz - pz
-            dist2 = wx * wx + wy * wy + wz * wz
-            dist = math.sqrt(dist2)
-            if dist > 2.0 * offset:
-                wx, wy, wz = wx / dist, wy / dist, wz / dist
-                cos_light = -(wx * lnx + wy * lny + wz * lnz)
-                cos_surf = wx * nx + wy * ny + wz * nz
-                if cos_light > 0.0 and cos_surf > 0.0:
-                    wix = wx * sx + wy * sy + wz * sz
-                    wiy = wx * qx + wy * qy + wz * qz
-                    fr, fg, fb, pdf_bsdf = bsdf_eval(mats, m, ar, ag, ab, wox, woy, woz, wix,
-                                                     wiy, cos_surf)
-                    if fr + fg + fb > 0.0:
-                        sox = px + nx * offset
-                        soy = py + ny * offset
-                        soz = pz + nz * offset
-                        tmax = dist - 2.0 * offset
-                        counters[COUNTER_RAYS] += 1
-                        _record(record, rec_rays, rec_kind, slot, RAY_SHADOW, sox, soy, soz,
-                                wx, wy, wz, 0.0, tmax)
-                        slot += 1
-                        if not ray_any_hit_masked_view(view, alpha, sox, soy, soz, wx, wy, wz,
-                                                       0.0, tmax, counters):
-                            pdf_light = pdf_area * dist2 / cos_light
-                            weight = 1.0
-                            if mode == MODE_MIS:
-                                weight = power_heuristic(pdf_light, pdf_bsdf)
-                            lm = tri_material[ltri]
-                            k = cos_surf * weight / pdf_light
-                            lr += tr * fr * mats.emission[lm, 0] * k
-                            lg += tg * fg * mats.emission[lm, 1] * k
-                            lb += tb * fb * mats.emission[lm, 2] * k
-
-        # BSDF sampling: the next path ray
-        wix, wiy, wiz, wr, wg, wb, pdf, delta, ok = bsdf_sample(
-            mats, m, ar, ag, ab, wox, woy, woz,
-            sample_uniform(key, dimension(bounce, DIM_BSDF_LOBE)),
-            sample_uniform(key, dimension(bounce, DIM_BSDF_U)),
-            sample_uniform(key, dimension(bounce, DIM_BSDF_V)))
-        if not ok:
-            break
-        tr *= wr
-        tg *= wg
-        tb *= wb
-        if tr == 0.0 and tg == 0.0 and tb == 0.0:
-            break
-        dx = wix * sx + wiy * qx + wiz * nx
-        dy = wix * sy + wiy * qy + wiz * ny
-        dz = wix * sz + wiy * qz + wiz * nz
-        inv = 1.0 / math.sqrt(dx * dx + dy * dy + dz * dz)
-        dx, dy, dz = dx * inv, dy * inv, dz * inv
-        side = offset if dx * gx + dy * gy + dz * gz >= 0.0 else -offset
-        ox, oy, oz = px + gx * side, py + gy * side, pz + gz * side
-        prev_pdf = pdf
-        prev_delta = delta
-    return lr, lg, lb
-
-
 @njit(cache=True, parallel=True)
 def _render_tiles(bvh, alpha_mask, mats, tex, uvs, lights, tri_material, cam, width, height,
                   tile_size, seed, frame, max_bounces, mode, scene_scale, image, tile_counters,
@@ -289,28 +140,181 @@ def _render_tiles(bvh, alpha_mask, mats, tex, uvs, lights, tri_material, cam, wi
     # Visit tiles in a scattered order so that each thread's contiguous share of the
     # iterations (static scheduling) covers all parts of the image: balanced load.
     stride = _coprime_stride(n_tiles)
-    per_path = 1 + 2 * max_bounces
     for i in prange(n_tiles):
         tile = (i * stride) % n_tiles
-        counters = tile_counters[tile]
-        view = bvh_view(bvh)
-        alpha = alpha_view(alpha_mask)
-        x0 = (tile % tiles_x) * tile_size
-        y0 = (tile // tiles_x) * tile_size
-        for py in range(y0, min(y0 + tile_size, height)):
-            for px in range(x0, min(x0 + tile_size, width)):
-                pixel = py * width + px
-                key = path_key(seed, pixel, frame)
-                ox, oy, oz, dx, dy, dz = primary_ray(
-                    cam, width, height, px, py,
-                    sample_uniform(key, DIM_PIXEL_X), sample_uniform(key, DIM_PIXEL_Y))
-                r, g, b = _trace_path(bvh, view, alpha, mats, tex, uvs, lights, tri_material,
-                                      key, ox, oy, oz, dx, dy, dz, max_bounces, mode,
-                                      scene_scale, counters, record, rec_rays, rec_kind,
-                                      pixel * per_path)
-                image[py, px, 0] = r
-                image[py, px, 1] = g
-                image[py, px, 2] = b
+        # A tile's work lives in a serial function: written in the parfor body it compiled
+        # to slower code (0.72-0.83x, measured at one thread), as the traversal's chunks do.
+        _render_tile(bvh, alpha_mask, mats, tex, uvs, lights, tri_material, cam, width, height,
+                     tile_size, tiles_x, tile, seed, frame, max_bounces, mode, scene_scale,
+                     image, tile_counters[tile], record, rec_rays, rec_kind)
+
+
+@njit(cache=True)
+def _render_tile(bvh, alpha_mask, mats, tex, uvs, lights, tri_material, cam, width, height,
+                 tile_size, tiles_x, tile, seed, frame, max_bounces, mode, scene_scale, image,
+                 counters, record, rec_rays, rec_kind):
+    """Trace one path per pixel of tile ``tile`` (see the module docstring) into ``image``.
+
+    The pixel loop and the path loop are one function body on purpose.  A function per path
+    (inlined or not) binds its two dozen array arguments again for every pixel, and numba
+    counts each binding with an atomic increment and decrement of the array's reference
+    count: 6-16% of a frame (docs/benchmarks/shading-2026-12-24).  Here they are bound once
+    per tile.  The traversal reads the BVH through ``view`` (``bvh_view``) and the cut-outs
+    through ``alpha`` (an ``alpha_view``, or None), both taken once per tile; ``tex`` is the
+    scene's TextureTable, ``uvs`` its texture coordinates per vertex.
+    """
+    view = bvh_view(bvh)
+    alpha = alpha_view(alpha_mask)
+    verts = bvh.vertices
+    tris = bvh.triangles
+    n_lights = lights.triangles.shape[0]
+    per_path = 1 + 2 * max_bounces             # rays_per_path(max_bounces): record slots
+    x0 = (tile % tiles_x) * tile_size
+    y0 = (tile // tiles_x) * tile_size
+    for row in range(y0, min(y0 + tile_size, height)):
+        for col in range(x0, min(x0 + tile_size, width)):
+            pixel = row * width + col
+            key = path_key(seed, pixel, frame)
+            # the camera ray; (lr, lg, lb), the radiance arriving along it, is the sample
+            ox, oy, oz, dx, dy, dz = primary_ray(
+                cam, width, height, col, row,
+                sample_uniform(key, DIM_PIXEL_X), sample_uniform(key, DIM_PIXEL_Y))
+            tr, tg, tb = 1.0, 1.0, 1.0          # path throughput
+            lr, lg, lb = 0.0, 0.0, 0.0          # radiance gathered
+            prev_pdf = 0.0                      # solid-angle pdf of the BSDF ray just traced
+            prev_delta = True                   # camera rays count emission fully
+            slot = pixel * per_path             # this path's first record slot
+            for bounce in range(max_bounces + 1):
+                counters[COUNTER_RAYS] += 1
+                _record(record, rec_rays, rec_kind, slot, RAY_CLOSEST, ox, oy, oz, dx, dy, dz,
+                        0.0, np.inf)
+                slot += 1
+                t, prim, hu, hv = ray_closest_hit_masked_view(view, alpha, ox, oy, oz, dx, dy,
+                                                              dz, 0.0, np.inf, counters)
+                if prim < 0:
+                    er, eg, eb = environment_radiance(lights, dy)
+                    lr += tr * er
+                    lg += tg * eg
+                    lb += tb * eb
+                    break
+                # hit point and geometric normal from the triangle (independent of the BVH layout)
+                px, py, pz = ox + t * dx, oy + t * dy, oz + t * dz
+                a = verts[tris[prim, 0]]
+                b = verts[tris[prim, 1]]
+                c = verts[tris[prim, 2]]
+                ax, ay, az = np.float64(a[0]), np.float64(a[1]), np.float64(a[2])
+                e1x, e1y, e1z = b[0] - ax, b[1] - ay, b[2] - az
+                e2x, e2y, e2z = c[0] - ax, c[1] - ay, c[2] - az
+                gx = e1y * e2z - e1z * e2y
+                gy = e1z * e2x - e1x * e2z
+                gz = e1x * e2y - e1y * e2x
+                glen = math.sqrt(gx * gx + gy * gy + gz * gz)
+                if glen == 0.0:
+                    break  # a degenerate triangle has no normal: end the path
+                gx, gy, gz = gx / glen, gy / glen, gz / glen
+                m = tri_material[prim]
+                kind = mats.kind[m]
+                ti = mats.texture[m]
+                if ti >= 0:
+                    # the colour map at the hit's texture coordinates (barycentric interpolation)
+                    w = 1.0 - hu - hv
+                    ia, ib, ic = tris[prim, 0], tris[prim, 1], tris[prim, 2]
+                    ar, ag, ab = texture_rgb(
+                        tex, ti, w * uvs[ia, 0] + hu * uvs[ib, 0] + hv * uvs[ic, 0],
+                        w * uvs[ia, 1] + hu * uvs[ib, 1] + hv * uvs[ic, 1])
+                else:
+                    ar, ag, ab = mats.albedo[m, 0], mats.albedo[m, 1], mats.albedo[m, 2]
+                cos_front = -(dx * gx + dy * gy + dz * gz)     # > 0: the ray hit the front face
+                if kind == EMISSIVE and cos_front > 0.0:
+                    weight = 1.0
+                    if not prev_delta:
+                        if mode == MODE_LIGHT:
+                            weight = 0.0
+                        elif mode == MODE_MIS:
+                            pdf_light = lights.pdf_area[prim] * t * t / cos_front
+                            weight = power_heuristic(prev_pdf, pdf_light)
+                    if weight > 0.0:
+                        lr += tr * mats.emission[m, 0] * weight
+                        lg += tg * mats.emission[m, 1] * weight
+                        lb += tb * mats.emission[m, 2] * weight
+                if bounce == max_bounces:
+                    break
+                # shading frame: two-sided surfaces face the incoming ray; glass keeps its normal
+                if kind != DIELECTRIC and cos_front < 0.0:
+                    nx, ny, nz = -gx, -gy, -gz
+                else:
+                    nx, ny, nz = gx, gy, gz
+                sx, sy, sz, qx, qy, qz = shading_frame(nx, ny, nz)
+                wox = -(dx * sx + dy * sy + dz * sz)
+                woy = -(dx * qx + dy * qy + dz * qz)
+                woz = -(dx * nx + dy * ny + dz * nz)
+                offset = RAY_OFFSET * (max(abs(px), abs(py), abs(pz)) + scene_scale)
+
+                # next-event estimation: one point on one area light, one shadow ray
+                if mode != MODE_BSDF and n_lights > 0 and not is_delta(kind):
+                    ltri, lx, ly, lz, lnx, lny, lnz, pdf_area = sample_area_light(
+                        lights, verts, tris,
+                        sample_uniform(key, dimension(bounce, DIM_LIGHT_SELECT)),
+                        sample_uniform(key, dimension(bounce, DIM_LIGHT_U)),
+                        sample_uniform(key, dimension(bounce, DIM_LIGHT_V)))
+                    wx, wy, wz = lx - px, ly - py, lz - pz
+                    dist2 = wx * wx + wy * wy + wz * wz
+                    dist = math.sqrt(dist2)
+                    if dist > 2.0 * offset:
+                        wx, wy, wz = wx / dist, wy / dist, wz / dist
+                        cos_light = -(wx * lnx + wy * lny + wz * lnz)
+                        cos_surf = wx * nx + wy * ny + wz * nz
+                        if cos_light > 0.0 and cos_surf > 0.0:
+                            wix = wx * sx + wy * sy + wz * sz
+                            wiy = wx * qx + wy * qy + wz * qz
+                            fr, fg, fb, pdf_bsdf = bsdf_eval(mats, m, ar, ag, ab, wox, woy, woz,
+                                                             wix, wiy, cos_surf)
+                            if fr + fg + fb > 0.0:
+                                sox = px + nx * offset
+                                soy = py + ny * offset
+                                soz = pz + nz * offset
+                                tmax = dist - 2.0 * offset
+                                counters[COUNTER_RAYS] += 1
+                                _record(record, rec_rays, rec_kind, slot, RAY_SHADOW, sox, soy,
+                                        soz, wx, wy, wz, 0.0, tmax)
+                                slot += 1
+                                if not ray_any_hit_masked_view(view, alpha, sox, soy, soz, wx,
+                                                               wy, wz, 0.0, tmax, counters):
+                                    pdf_light = pdf_area * dist2 / cos_light
+                                    weight = 1.0
+                                    if mode == MODE_MIS:
+                                        weight = power_heuristic(pdf_light, pdf_bsdf)
+                                    lm = tri_material[ltri]
+                                    k = cos_surf * weight / pdf_light
+                                    lr += tr * fr * mats.emission[lm, 0] * k
+                                    lg += tg * fg * mats.emission[lm, 1] * k
+                                    lb += tb * fb * mats.emission[lm, 2] * k
+
+                # BSDF sampling: the next path ray
+                wix, wiy, wiz, wr, wg, wb, pdf, delta, ok = bsdf_sample(
+                    mats, m, ar, ag, ab, wox, woy, woz,
+                    sample_uniform(key, dimension(bounce, DIM_BSDF_LOBE)),
+                    sample_uniform(key, dimension(bounce, DIM_BSDF_U)),
+                    sample_uniform(key, dimension(bounce, DIM_BSDF_V)))
+                if not ok:
+                    break
+                tr *= wr
+                tg *= wg
+                tb *= wb
+                if tr == 0.0 and tg == 0.0 and tb == 0.0:
+                    break
+                dx = wix * sx + wiy * qx + wiz * nx
+                dy = wix * sy + wiy * qy + wiz * ny
+                dz = wix * sz + wiy * qz + wiz * nz
+                inv = 1.0 / math.sqrt(dx * dx + dy * dy + dz * dz)
+                dx, dy, dz = dx * inv, dy * inv, dz * inv
+                side = offset if dx * gx + dy * gy + dz * gz >= 0.0 else -offset
+                ox, oy, oz = px + gx * side, py + gy * side, pz + gz * side
+                prev_pdf = pdf
+                prev_delta = delta
+            image[row, col, 0] = lr
+            image[row, col, 1] = lg
+            image[row, col, 2] = lb
 
 
 @njit(cache=True)
@@ -334,7 +338,8 @@ def render_frame(bvh, mats, lights, tri_material, cam, width, height, *, seed, f
     ``tile_counters`` (n_tiles, 5) int64 is overwritten with the per-tile counters
     (node visits, triangle tests, alpha tests, skipped hits, rays).  ``textures`` (a
     TextureTable) and ``uvs`` (float32 (V, 2)) are needed when a material of ``mats`` has a
-    colour map; ``alpha`` is the scene's AlphaMask or None (no cut-outs).  ``record`` is ``None`` or a pair
+    colour map; ``alpha`` is the scene's AlphaMask or None (no cut-outs).  ``record`` is
+    ``None`` or a pair
     ``(rays (H*W*rays_per_path, 8) float64, kind (H*W*rays_per_path,) int8)`` that receives
     every ray cast (origin, direction, tmin, tmax; kind 0 closest, 1 shadow, -1 unused).
 

@@ -1,0 +1,36 @@
+"""Importable copies of an integrator source (the package's modules import it relatively).
+
+``make_copy(source_text, name, directory)`` writes ``directory/name.py`` with the relative
+imports made absolute and numba's cache binding (``_kernel_cache``) left out, so that two
+versions of ``bvhtune.render.integrator`` can run side by side in one process.
+``shade_only(source_text)`` turns a copy into one whose traversal calls read precomputed
+hits from the record array instead (frame_split.py).
+"""
+import re
+import sys
+from pathlib import Path
+
+
+def absolute(text: str) -> str:
+    text = re.sub(r"^from \.([a-z_]+) import", r"from bvhtune.render.\1 import", text, flags=re.M)
+    text = re.sub(r"^from \. import _kernel_cache.*$", "", text, flags=re.M)
+    return re.sub(r"^_kernel_cache\.bind\(globals\(\)\)$", "", text, flags=re.M)
+
+
+def shade_only(text: str) -> str:
+    """Closest hits and occlusion come from ``rec_rays[slot - 1]`` (t, prim, u, v / hit),
+    written there by frame_split.py's replay; the recording itself is switched off."""
+    closest = re.compile(r"t, prim, hu, hv = ray_closest_hit_masked_view\([^)]*\)", re.S)
+    shadow = re.compile(r"if not ray_any_hit_masked_view\([^)]*\):", re.S)
+    assert len(closest.findall(text)) == 1 and len(shadow.findall(text)) == 1
+    text = closest.sub("t, prim, hu, hv = rec_rays[slot - 1, 0], np.int64(rec_rays[slot - 1, 1]), "
+                       "rec_rays[slot - 1, 2], rec_rays[slot - 1, 3]", text)
+    text = shadow.sub("if rec_rays[slot - 1, 0] == 0.0:", text)
+    return text.replace("        do_record = True", "        do_record = False")
+
+
+def make_copy(text: str, name: str, directory: str) -> None:
+    Path(directory).mkdir(parents=True, exist_ok=True)
+    Path(directory, f"{name}.py").write_text(absolute(text))
+    if directory not in sys.path:
+        sys.path.insert(0, directory)
