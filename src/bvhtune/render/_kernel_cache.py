@@ -10,12 +10,18 @@ those files, so numba's own freshness check recompiles whenever any of them chan
 This touches numba's private ``Dispatcher._cache._cache_file._source_stamp``; if that
 layout changes in a future numba, the binding is skipped and numba's default behaviour
 remains (a warning says so).
+
+:func:`compile_in_turns` lets processes that warm up at the same moment (a fresh install:
+the workflow's first two jobs, the tests' two workers) split the compilation of the render
+kernel's specialisations between them instead of each compiling all of them.
 """
 
 from __future__ import annotations
 
+import fcntl
 import functools
 import hashlib
+import os
 import warnings
 from pathlib import Path
 
@@ -58,3 +64,61 @@ def bind(namespace: dict) -> None:
         stamp = cache_file._source_stamp
         if not (isinstance(stamp, tuple) and len(stamp) == 2 and stamp[0] == "bvhtune"):
             cache_file._source_stamp = ("bvhtune", (stamp, sources_fingerprint()))
+
+
+def turn_lock_prefix(dispatcher) -> str | None:
+    """Path prefix of the compile-turn locks of ``dispatcher``'s specialisations: beside
+    numba's index file of its on-disk cache.  None when the kernel is not cached (no
+    cache directory, or numba's internals changed): then there is nothing to share."""
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    index = getattr(cache_file, "_index_path", None)
+    return f"{index}.compile-" if isinstance(index, str) else None
+
+
+def compile_in_turns(tasks, lock_prefix: str | None) -> list:
+    """Run ``tasks``, ``(key, call)`` pairs, each holding the lock ``lock_prefix + key``.
+
+    ``key`` names what ``call`` may compile (here one specialisation of the render kernel:
+    a branching factor, with or without cut-outs).  A task whose lock another process holds
+    (it is compiling the same specialisation) is put off, and the next one taken; once all
+    others have run, each put-off task waits for its lock and runs, and numba then loads
+    the kernel the other process compiled and cached.  Two processes starting together so
+    compile each specialisation once between them.  Locks are ``flock`` locks, released
+    when ``call`` returns or raises, or when the process dies.  Without ``lock_prefix``,
+    or when a lock file cannot be opened, the tasks just run in order.  Returns the keys
+    of the tasks that were put off.
+    """
+    put_off = []
+    for key, call in tasks:
+        fd = _open_lock(lock_prefix, key)
+        if fd is None:
+            call()
+            continue
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                put_off.append((key, call))
+                continue
+            call()
+        finally:
+            os.close(fd)  # closing releases the lock
+    for key, call in put_off:
+        fd = _open_lock(lock_prefix, key)
+        try:
+            if fd is not None:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            call()
+        finally:
+            if fd is not None:
+                os.close(fd)
+    return [key for key, _ in put_off]
+
+
+def _open_lock(prefix: str | None, key: str) -> int | None:
+    if prefix is None:
+        return None
+    try:
+        return os.open(prefix + key + ".lock", os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError:
+        return None  # an unwritable cache directory: numba cannot save there either

@@ -35,6 +35,7 @@ from numba.core import event as numba_event
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 
+from ._kernel_cache import compile_in_turns, turn_lock_prefix
 from .camera import camera_frame
 from .film import Film
 from .integrator import (
@@ -230,12 +231,19 @@ class RenderSession:
         record = (np.empty((n, 8), np.float64), np.empty(n, np.int8))
         # the traversal is specialised per branching factor (the node records carry the
         # width), so every width is rendered once here, not compiled inside a timed frame;
-        # the ray-recording variant (the benchmark's) once, with the scene's own tree
-        for bvh, rec in [(tree, None) for tree in trees] + [(trees[-1], record)]:
-            render_frame(bvh, self.materials, self.lights, self.triangle_material, cam, size,
-                         size, seed=self.seed, frame=0, max_bounces=self.max_bounces,
-                         mode=self._mode_code, scene_scale=self.scene_scale, image=image,
-                         tile_counters=counters, record=rec, **self._texture_arguments())
+        # the ray-recording variant (the benchmark's) once, with the scene's own tree.  Each
+        # specialisation under its own lock, so that processes warming up together in a
+        # fresh install compile different widths side by side (_kernel_cache).
+        def frame_task(bvh, rec):
+            return lambda: render_frame(
+                bvh, self.materials, self.lights, self.triangle_material, cam, size, size,
+                seed=self.seed, frame=0, max_bounces=self.max_bounces, mode=self._mode_code,
+                scene_scale=self.scene_scale, image=image, tile_counters=counters, record=rec,
+                **self._texture_arguments())
+        cut_outs = "plain" if self.alpha is None else "masked"
+        compile_in_turns([(f"w{bvh.width}-{cut_outs}", frame_task(bvh, rec))
+                          for bvh, rec in [(tree, None) for tree in trees] + [(trees[-1], record)]],
+                         turn_lock_prefix(_render_tiles))
 
     def _texture_arguments(self) -> dict:
         return {"textures": self.textures, "uvs": self.uvs, "alpha": self.alpha}
