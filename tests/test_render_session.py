@@ -137,6 +137,29 @@ def test_recorded_rays_are_the_rays_cast(session, scene):
     assert closest["triangle_tests"] + shadow["triangle_tests"] == m.triangle_tests
 
 
+def test_bench_render_record_is_its_raw_repeats(repo_root):
+    """bench-render's ratios are the medians of its own raw repeats, cold and warm, and
+    Embree answers the recorded rays as our traversal does (the Cornell box, small frame)."""
+    from bvhtune.render.bench import bench_render
+    from bvhtune.scene.loader import load_scene
+
+    record = bench_render(load_scene(repo_root / "scenes" / "cornell_box.yaml"), width=24,
+                          height=16, repeats=3, threads=1)
+    raw = record["raw_seconds"]
+    for clocks in ("cpu_1thread", "wall_1thread", "cpu_1thread_warm", "wall_1thread_warm"):
+        assert {name: len(times) for name, times in raw[clocks].items()} == {
+            "frame": 3, "embree": 3, "traversal": 3}
+    med = statistics.median
+    cold, warm = raw["cpu_1thread"], raw["cpu_1thread_warm"]
+    assert record["ratio_1thread"] == pytest.approx(med(cold["embree"]) / med(cold["frame"]))
+    assert record["ratio_1thread_warm"] == pytest.approx(med(warm["embree"]) / med(warm["frame"]))
+    assert record["traversal_ratio_1thread_warm"] == pytest.approx(
+        med(warm["embree"]) / med(warm["traversal"]))
+    assert record["rays"] > record["shadow_rays"] > 0
+    assert record["closest_mismatch_fraction"] <= 0.01
+    assert record["shadow_mismatch_fraction"] <= 0.01
+
+
 def test_preview_writes_png(tmp_path, scene):
     summary = render_preview(scene, tmp_path / "p.png", width=20, height=10, spp=2,
                              npy=tmp_path / "p.npy")

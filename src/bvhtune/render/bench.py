@@ -20,7 +20,10 @@ one untimed run of every kernel).  The one-thread comparisons (the frame, Embree
 traversal) are interleaved in rounds, in a rotated order each round, and timed by this
 process's CPU time (``time.process_time``: one thread each side, so other processes' time
 slices on the shared machine are not counted); medians are quoted, raw repeats kept, wall
-times too.
+times too.  Each call is also made a second time at once (``*_warm``: its data still in the
+caches), as ``bench-trace`` does: in the rounds every call follows another runner's, and a
+cold call is slower by different amounts for Embree and for us (docs/bvh.md, "Cold and warm
+caches").
 """
 
 from __future__ import annotations
@@ -111,14 +114,17 @@ def bench_render(scene, config: BuildConfig = RECOMMENDED, *, width: int = 128,
         results = {name: run() for name, run in runners.items()}  # warm-up
         cpu = {name: [] for name in runners}
         wall = {name: [] for name in runners}
+        cpu_warm = {name: [] for name in runners}
+        wall_warm = {name: [] for name in runners}
         names = list(runners)
         for rep in range(repeats):
             for name in names[rep % len(names):] + names[:rep % len(names)]:
                 numba.set_num_threads(1)
-                c0, w0 = time.process_time(), time.perf_counter()
-                results[name] = runners[name]()
-                cpu[name].append(time.process_time() - c0)
-                wall[name].append(time.perf_counter() - w0)
+                for cpu_s, wall_s in ((cpu, wall), (cpu_warm, wall_warm)):  # cold, then warm
+                    c0, w0 = time.process_time(), time.perf_counter()
+                    results[name] = runners[name]()
+                    cpu_s[name].append(time.process_time() - c0)
+                    wall_s[name].append(time.perf_counter() - w0)
     finally:
         numba.set_num_threads(previous)
     ref_hits, ref_occluded = results["embree"]
@@ -160,6 +166,9 @@ def bench_render(scene, config: BuildConfig = RECOMMENDED, *, width: int = 128,
         "ratio_1thread": _median(cpu["embree"]) / _median(cpu["frame"]),
         "ratio": embree_med / frame_s,
         "traversal_ratio_1thread": _median(cpu["embree"]) / _median(cpu["traversal"]),
+        "ratio_1thread_warm": _median(cpu_warm["embree"]) / _median(cpu_warm["frame"]),
+        "traversal_ratio_1thread_warm": (_median(cpu_warm["embree"])
+                                         / _median(cpu_warm["traversal"])),
         "clock_1thread": "process CPU time, interleaved rounds (raw wall times kept)",
         "renderer_mrays_per_s_1thread_cpu": n_rays / _median(cpu["frame"]) / 1e6,
         "embree_mrays_per_s_1thread_cpu": n_rays / _median(cpu["embree"]) / 1e6,
@@ -168,5 +177,6 @@ def bench_render(scene, config: BuildConfig = RECOMMENDED, *, width: int = 128,
         "shadow_mismatch_fraction": occ_mismatch,
         "raw_seconds": {"build": measured.build_repeats, "frame": measured.render_repeats,
                         "frame_1thread": measured_1.render_repeats, "embree": embree_s,
-                        "traversal": ours_s, "cpu_1thread": cpu, "wall_1thread": wall},
+                        "traversal": ours_s, "cpu_1thread": cpu, "wall_1thread": wall,
+                        "cpu_1thread_warm": cpu_warm, "wall_1thread_warm": wall_warm},
     }
