@@ -57,7 +57,7 @@ from .embree_api import (
 from .flat import bvh_nbytes, bvh_stats
 from .traverse import trace_closest
 
-__all__ = ["EMBREE_LIKE", "incoherent_rays", "embree_commit_seconds", "compare_hits",
+__all__ = ["EMBREE_LIKE", "timed", "incoherent_rays", "embree_commit_seconds", "compare_hits",
            "bench_trace"]
 
 #: the tree Embree's own scene builder makes (leaves of about four triangles), at any width
@@ -150,7 +150,9 @@ def compare_hits(ours: dict, ref_prim, ref_t, scale: float = 0.0) -> dict:
             "hit_fraction": float((ref_prim >= 0).sum() / n)}
 
 
-def _timed(fn, clocks):
+def timed(fn, clocks):
+    """``(fn(), [seconds by each of clocks])``: one call, timed by several clocks at once
+    (here process CPU time and wall time)."""
     starts = [clock() for clock in clocks]
     out = fn()
     return out, [clock() - s for clock, s in zip(clocks, starts)]
@@ -206,17 +208,17 @@ def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, thread
         build_wall = {name: [] for name in builds}
         for rep in range(repeats):
             for name in names[rep % len(names):] + names[:rep % len(names)]:
-                results[name], (c, w) = _timed(runners[name], clocks)
+                results[name], (c, w) = timed(runners[name], clocks)
                 cpu[name].append(c)
                 wall[name].append(w)
-                _, (c, w) = _timed(runners[name], clocks)
+                _, (c, w) = timed(runners[name], clocks)
                 cpu_warm[name].append(c)
                 wall_warm[name].append(w)
-            bvh, (c, w) = _timed(lambda: build_bvh(vertices, triangles, config, threads=threads),
+            bvh, (c, w) = timed(lambda: build_bvh(vertices, triangles, config, threads=threads),
                                  clocks)
             builds["build"].append(c)
             build_wall["build"].append(w)
-            bvh_like, (c, w) = _timed(
+            bvh_like, (c, w) = timed(
                 lambda: build_bvh(vertices, triangles, embree_like, threads=threads), clocks)
             builds["build_embree_like"].append(c)
             build_wall["build_embree_like"].append(w)

@@ -263,8 +263,8 @@ def _flatten(root, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, s
     reads neighbouring records.  Against the breadth-first numbering used until 2026-12-24
     that made traversal 1.13-1.35x faster on the bunny's BVH2 tree and 1.05-1.17x on its
     BVH4 trees (the same kernel in one process, cold and warm caches; docs/bvh.md), with the
-    same hits and the same visits.  Leaves are
-    numbered as their parents are written, so a node's leaf blocks are neighbours too.
+    same hits and the same visits.  Leaves are numbered as their parents are written, so a
+    node's leaf blocks are neighbours too.
 
     ``sort_lanes`` (static scenes) orders each node's children by decreasing surface area,
     so shadow rays try the largest child first; otherwise the lanes keep the builder's

@@ -34,6 +34,7 @@ import time
 import numba
 import numpy as np
 
+from bvhtune.bvh.bench import timed
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 from bvhtune.bvh.traverse import trace_any, trace_closest
 
@@ -108,6 +109,7 @@ def bench_render(scene, config: BuildConfig = RECOMMENDED, *, width: int = 128,
         return single.render(bvh_1, camera, 0)
 
     runners = {"frame": frame_run, "embree": embree_run, "traversal": ours_run}
+    clocks = (time.process_time, time.perf_counter)
     previous = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
@@ -121,10 +123,9 @@ def bench_render(scene, config: BuildConfig = RECOMMENDED, *, width: int = 128,
             for name in names[rep % len(names):] + names[:rep % len(names)]:
                 numba.set_num_threads(1)
                 for cpu_s, wall_s in ((cpu, wall), (cpu_warm, wall_warm)):  # cold, then warm
-                    c0, w0 = time.process_time(), time.perf_counter()
-                    results[name] = runners[name]()
-                    cpu_s[name].append(time.process_time() - c0)
-                    wall_s[name].append(time.perf_counter() - w0)
+                    results[name], (c, w) = timed(runners[name], clocks)
+                    cpu_s[name].append(c)
+                    wall_s[name].append(w)
     finally:
         numba.set_num_threads(previous)
     ref_hits, ref_occluded = results["embree"]
