@@ -178,14 +178,21 @@ def test_static_changes_the_child_order_not_the_tree(bunny):
 def test_compact_trades_memory_for_gathers(bunny):
     fast, _ = build_and_check(bunny, BuildConfig(compact=False))
     small, _ = build_and_check(bunny, BuildConfig(compact=True))
-    assert small.leaf_triangles.shape[0] == 0 and fast.leaf_triangles.shape[0] == len(fast.prim_ref)
-    # precomputed leaves cost 9 floats per reference, plus the same vertices as Triangle4
-    # blocks of 4 x 12 words (192 bytes) per started group of four and a first-block index
-    # per leaf; the rest of the structure is the same
+    # precomputed leaves cost their vertices once, as Triangle4 blocks of 4 x 12 words (192
+    # bytes) per started group of four, and a first-block index per leaf; the rest of the
+    # structure is the same
     blocks = int(((fast.leaf_count + 3) // 4).sum())
     assert fast.blocks.shape == (blocks, 12, 4) and small.blocks.shape[0] == 0
-    assert bvh_nbytes(fast) - bvh_nbytes(small) == (36 * len(fast.prim_ref) + 192 * blocks
-                                                     + 4 * len(fast.leaf_count))
+    assert bvh_nbytes(fast) - bvh_nbytes(small) == 192 * blocks + 4 * len(fast.leaf_count)
+    # each reference's lane holds exactly the scene's float32 vertices of its triangle
+    for leaf in range(0, len(fast.leaf_count), 97):
+        for k in range(fast.leaf_count[leaf]):
+            r = fast.leaf_offset[leaf] + k
+            block, lane = fast.leaf_block[leaf] + k // 4, k % 4
+            tri = fast.prim_ref[r]
+            assert fast.block_prims[block, 9, lane] == tri
+            assert np.array_equal(fast.blocks[block, :9, lane],
+                                  fast.vertices[fast.triangles[tri]].reshape(9))
     assert small.compact == 1 and fast.compact == 0
 
 

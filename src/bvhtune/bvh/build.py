@@ -196,17 +196,6 @@ def _root_bounds(prims, n):
     return out
 
 
-@njit(cache=True, parallel=True)
-def _gather_leaf_triangles(prim_ref, vertices, triangles, out):
-    """Precomputed leaves (compact=False): the three vertices of every reference, in leaf order."""
-    for r in prange(prim_ref.shape[0]):
-        t = prim_ref[r]
-        for c in range(3):
-            v = triangles[t, c]
-            for k in range(3):
-                out[r, 3 * c + k] = vertices[v, k]
-
-
 @njit(cache=True)
 def _count_tree(root):
     """Inner nodes, leaves, leaf references and depth of the pointer tree (depth-first walk).
@@ -485,11 +474,6 @@ def build_bvh(vertices, triangles, config: BuildConfig = RECOMMENDED, threads: i
         finally:
             if config.static:
                 lib.rtcReleaseBVH(handle)
-    if config.compact:
-        leaf_triangles = np.empty((0, 9), np.float32)
-    else:
-        leaf_triangles = np.empty((n_refs, 9), np.float32)
-        _gather_leaf_triangles(prim_ref, vertices, triangles, leaf_triangles)
-    return FlatBVH(child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, leaf_triangles,
-                   root_bounds, vertices, triangles, width, 0 if n_inner else -1,
-                   int(config.robust), int(config.compact))
+    return FlatBVH(child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, root_bounds,
+                   vertices, triangles, width, 0 if n_inner else -1, int(config.robust),
+                   int(config.compact))

@@ -25,12 +25,14 @@ parents are written.
 
 Leaf ``i`` holds the ``leaf_count[i]`` triangle references ``prim_ref[leaf_offset[i]:...]``;
 with spatial splits (quality 3) a triangle can be referenced from several leaves.
-``leaf_triangles`` holds the precomputed vertices of every reference (``compact=False``), or
-is empty (``compact=True``: vertices are gathered through ``triangles`` and ``vertices`` at
-hit time).  ``root`` is the reference of the root (0, or -1 when the whole tree is one leaf),
-``root_bounds`` its box, ``root_node`` a one-record node holding that box in lane 0 (so the
-root box is tested by the same code as any other box) and ``coord_bound`` the largest
-coordinate magnitude per axis, which bounds the rounding error of the float32 box test.
+Precomputed leaves (``compact=False``) hold their triangles' vertices in Triangle4 blocks
+(``blocks``, :func:`pack_blocks`), the only copy the kernels read; index-only leaves
+(``compact=True``) have no blocks, and their vertices are gathered through ``triangles`` and
+``vertices`` at hit time.  ``root`` is the reference of the root (0, or -1 when the whole
+tree is one leaf), ``root_bounds`` its box, ``root_node`` a one-record node holding that box
+in lane 0 (so the root box is tested by the same code as any other box) and ``coord_bound``
+the largest coordinate magnitude per axis, which bounds the rounding error of the float32
+box test.
 
 Repacking the builder's arrays into records happens when a :class:`FlatBVH` is constructed,
 i.e. inside :func:`~bvhtune.bvh.build.build_bvh`, so it counts as build time (flattening).
@@ -41,7 +43,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from . import cache_lock  # noqa: F401  (numba's cache writes serialised across processes)
 
@@ -72,7 +74,6 @@ class _FlatBVHFields(NamedTuple):
     leaf_offset: np.ndarray     # int32 (leaves,) first entry of prim_ref
     leaf_count: np.ndarray      # int32 (leaves,) number of references
     prim_ref: np.ndarray        # int32 (P,) triangle ids in leaf order
-    leaf_triangles: np.ndarray  # float32 (P, 9) v0, v1, v2 per reference, or (0, 9) if compact
     root_bounds: np.ndarray     # float32 (6,)
     vertices: np.ndarray        # float32 (V, 3) the scene's vertices
     triangles: np.ndarray       # int32 (T, 3) the scene's triangles
@@ -145,8 +146,19 @@ def _fill_codes(words, codes):
             words[node, CODE_ROW, lane] = codes[-1 - ref] if ref < 0 else ref
 
 
+@njit(cache=True, parallel=True)
+def _gather_references(prim_ref, vertices, triangles, out):
+    """The three vertices of every leaf reference, in leaf order (pack_blocks' first pass)."""
+    for r in prange(prim_ref.shape[0]):
+        t = prim_ref[r]
+        for c in range(3):
+            v = triangles[t, c]
+            for k in range(3):
+                out[r, 3 * c + k] = vertices[v, k]
+
+
 @njit(cache=True)
-def _fill_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, leaf_block, blocks, ids):
+def _fill_blocks(leaf_offset, leaf_count, prim_ref, gathered, leaf_block, blocks, ids):
     """Write every block whole (lanes past a leaf's end: zero triangles, id -1) in one pass."""
     b = 0
     for leaf in range(leaf_count.shape[0]):
@@ -158,7 +170,7 @@ def _fill_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, leaf_block, 
                 if k + lane < count:
                     r = first + k + lane
                     for row in range(9):
-                        blocks[b, row, lane] = leaf_triangles[r, row]
+                        blocks[b, row, lane] = gathered[r, row]
                     ids[b, BLOCK_ID_ROW, lane] = prim_ref[r]
                 else:
                     for row in range(9):
@@ -169,7 +181,7 @@ def _fill_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, leaf_block, 
             b += 1
 
 
-def pack_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, compact: bool):
+def pack_blocks(leaf_offset, leaf_count, prim_ref, vertices, triangles, compact: bool):
     """Leaves as SoA blocks of four triangles (Embree's Triangle4), 64-byte aligned.
 
     ``blocks[b, row, lane]``: rows 0..8 the vertices v0, v1, v2 (float32, exactly the mesh's),
@@ -184,7 +196,11 @@ def pack_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, compact: bool
     n_blocks = int(((counts + BLOCK_LANES - 1) // BLOCK_LANES).sum())
     blocks = _aligned_empty((n_blocks, BLOCK_ROWS, BLOCK_LANES), np.float32)
     leaf_block = np.empty(len(counts), np.int32)
-    _fill_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, leaf_block, blocks,
+    # two passes (gather the references' vertices, then copy them into the blocks) measured
+    # 1.5-2.5x faster than gathering straight into the blocks; the gathered copy is dropped
+    gathered = np.empty((len(prim_ref), 9), np.float32)
+    _gather_references(prim_ref, vertices, triangles, gathered)
+    _fill_blocks(leaf_offset, leaf_count, prim_ref, gathered, leaf_block, blocks,
                  blocks.view(np.int32))
     return blocks, leaf_block
 
@@ -192,16 +208,15 @@ def pack_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles, compact: bool
 class FlatBVH(_FlatBVHFields):
     """The flattened BVH (see the module docstring).
 
-    Constructed from the builder's arrays (the first 13 fields); the node records and the
+    Constructed from the builder's arrays (the first 12 fields); the node records and the
     derived fields are computed here unless given (numba passes all fields when it boxes one).
     """
 
     __slots__ = ()
 
-    def __new__(cls, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, leaf_triangles,
-                root_bounds, vertices, triangles, width, root, robust, compact, nodes=None,
-                node_refs=None, root_node=None, coord_bound=None, blocks=None, block_prims=None,
-                leaf_block=None):
+    def __new__(cls, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, root_bounds,
+                vertices, triangles, width, root, robust, compact, nodes=None, node_refs=None,
+                root_node=None, coord_bound=None, blocks=None, block_prims=None, leaf_block=None):
         width = int(width)
         if nodes is None:
             child_bounds = np.asarray(child_bounds, np.float32).reshape(-1, 6, width)
@@ -216,14 +231,14 @@ class FlatBVH(_FlatBVHFields):
                                    np.full((1, width), root, np.int32))
             lo, hi = root_bounds[:3].astype(np.float64), root_bounds[3:].astype(np.float64)
             coord_bound = np.maximum(np.abs(lo), np.abs(hi))
-            blocks, leaf_block = pack_blocks(leaf_offset, leaf_count, prim_ref, leaf_triangles,
-                                             bool(compact))
+            blocks, leaf_block = pack_blocks(leaf_offset, leaf_count, prim_ref, vertices,
+                                             triangles, bool(compact))
             block_prims = blocks.view(np.int32)
             codes = leaf_codes(leaf_offset if compact else leaf_block, leaf_count)
             _encode_leaves(nodes, codes)
             _encode_leaves(root_node, codes)
         return super().__new__(cls, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref,
-                               leaf_triangles, root_bounds, vertices, triangles, width, root,
+                               root_bounds, vertices, triangles, width, root,
                                robust, compact, nodes, node_refs, root_node, coord_bound, blocks,
                                block_prims, leaf_block)
 
@@ -236,7 +251,7 @@ def leaf_of(ref: int) -> int:
 def bvh_nbytes(bvh: FlatBVH) -> int:
     """Bytes of the acceleration structure itself (the scene's vertex and index arrays excluded)."""
     return int(sum(a.nbytes for a in (bvh.nodes, bvh.leaf_offset, bvh.leaf_count, bvh.prim_ref,
-                                      bvh.leaf_triangles, bvh.blocks, bvh.leaf_block)))
+                                      bvh.blocks, bvh.leaf_block)))
 
 
 def _area(boxes: np.ndarray) -> np.ndarray:

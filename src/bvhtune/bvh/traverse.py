@@ -364,20 +364,17 @@ def _ray_constants(bound_x, bound_y, bound_z, ox, oy, oz, dx, dy, dz):
 # --- triangle tests (float64) ---------------------------------------------------------------
 
 @njit(cache=True, inline="always")
-def _triangle_vertices(compact, prim_ref, leaf_triangles, tris, vs, ref):
-    """The 9 coordinates of the triangle of a leaf reference (precomputed or gathered).
+def _triangle_vertices(prim_ref, tris, vs, ref):
+    """The 9 coordinates of the triangle of leaf reference ``ref`` of an index-only leaf
+    (``compact``), gathered through the scene's arrays.
 
-    The arrays are data pointers (see ``_view``): ``leaf_triangles`` 9 floats per reference,
-    ``tris`` 3 indices per triangle, ``vs`` 3 floats per vertex.
+    The arrays are data pointers (see ``_view``): ``tris`` 3 indices per triangle, ``vs`` 3
+    floats per vertex.
     """
-    if compact:
-        t = 3 * np.int64(prim_ref[ref])
-        a, b, c = 3 * np.int64(tris[t]), 3 * np.int64(tris[t + 1]), 3 * np.int64(tris[t + 2])
-        return (vs[a], vs[a + 1], vs[a + 2], vs[b], vs[b + 1], vs[b + 2], vs[c], vs[c + 1],
-                vs[c + 2])
-    r = leaf_triangles
-    k = 9 * np.int64(ref)
-    return (r[k], r[k + 1], r[k + 2], r[k + 3], r[k + 4], r[k + 5], r[k + 6], r[k + 7], r[k + 8])
+    t = 3 * np.int64(prim_ref[ref])
+    a, b, c = 3 * np.int64(tris[t]), 3 * np.int64(tris[t + 1]), 3 * np.int64(tris[t + 2])
+    return (vs[a], vs[a + 1], vs[a + 2], vs[b], vs[b + 1], vs[b + 2], vs[c], vs[c + 1],
+            vs[c + 2])
 
 
 @njit(cache=True, inline="always")
@@ -458,9 +455,9 @@ def _ray_space(dx, dy, dz):
 
 
 @njit(cache=True, inline="always")
-def _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, ref,
-               ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz):
-    v = _triangle_vertices(compact, prim_ref, leaf_triangles, tris, vs, ref)
+def _intersect(robust, prim_ref, tris, vs, ref, ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz):
+    """The triangle test of one index-only leaf reference (its vertices gathered)."""
+    v = _triangle_vertices(prim_ref, tris, vs, ref)
     if robust:
         return _watertight(v, ox, oy, oz, kx, ky, kz, sx, sy, sz)
     return _moller_trumbore(v, ox, oy, oz, dx, dy, dz)
@@ -682,8 +679,8 @@ def _view(bvh):
             _child(_data_pointer(bvh.root_node), 0, 0),
             bvh.coord_bound[0], bvh.coord_bound[1], bvh.coord_bound[2],
             _data_pointer(bvh.leaf_offset), _data_pointer(bvh.leaf_count),
-            _data_pointer(bvh.prim_ref), _data_pointer(bvh.leaf_triangles),
-            _data_pointer(bvh.triangles), _data_pointer(bvh.vertices), bvh.robust, bvh.compact,
+            _data_pointer(bvh.prim_ref), _data_pointer(bvh.triangles),
+            _data_pointer(bvh.vertices), bvh.robust, bvh.compact,
             _data_pointer(bvh.blocks), _data_pointer(bvh.block_prims), _data_pointer(bvh.leaf_block))
 
 
@@ -694,8 +691,8 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     ``counters`` is a pointer to the two int64 counters (four with a mask); ``alpha`` an
     ``alpha_view`` or None (the plain kernel).
     """
-    (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref,
-     leaf_triangles, tris, vs, robust, compact, blocks, block_prims, leaf_block) = view
+    (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref, tris,
+     vs, robust, compact, blocks, block_prims, leaf_block) = view
     rows, ray = _ray_constants(bound_x, bound_y, bound_z, ox, oy, oz, dx, dy, dz)
     kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz) if robust else (0, 1, 2, 0.0, 0.0, 1.0)
     best_t = tmax
@@ -786,8 +783,8 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
             if compact:
                 # index-only leaves: gather each triangle's vertices, one at a time
                 for r in range(first, first + count):
-                    t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
-                                         ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
+                    t, u, v = _intersect(robust, prim_ref, tris, vs, r, ox, oy, oz, dx, dy, dz,
+                                         kx, ky, kz, sx, sy, sz)
                     if t > tmin and t <= best_t and t < np.inf:
                         prim = prim_ref[r]
                         if t < best_t or best_prim == _NO_HIT or prim < best_prim:
@@ -838,8 +835,8 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
 @njit(cache=True, error_model="numpy")
 def _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     """Occlusion of one ray on a ``_view`` of the BVH; see :func:`ray_any_hit`."""
-    (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref,
-     leaf_triangles, tris, vs, robust, compact, blocks, block_prims, leaf_block) = view
+    (nodes, root_node, root, bound_x, bound_y, bound_z, leaf_offset, leaf_count, prim_ref, tris,
+     vs, robust, compact, blocks, block_prims, leaf_block) = view
     rows, ray = _ray_constants(bound_x, bound_y, bound_z, ox, oy, oz, dx, dy, dz)
     kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz) if robust else (0, 1, 2, 0.0, 0.0, 1.0)
     near32 = _float32_down(tmin)
@@ -885,8 +882,8 @@ def _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
             if compact:
                 for r in range(first, first + count):
                     tests += 1
-                    t, u, v = _intersect(robust, compact, prim_ref, leaf_triangles, tris, vs, r,
-                                         ox, oy, oz, dx, dy, dz, kx, ky, kz, sx, sy, sz)
+                    t, u, v = _intersect(robust, prim_ref, tris, vs, r, ox, oy, oz, dx, dy, dz,
+                                         kx, ky, kz, sx, sy, sz)
                     if t > tmin and t < tmax:
                         if _alpha_rejects(alpha, tris, prim_ref[r], u, v, counters):
                             continue
