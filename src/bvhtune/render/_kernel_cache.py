@@ -22,6 +22,7 @@ import fcntl
 import functools
 import hashlib
 import os
+import re
 import warnings
 from pathlib import Path
 
@@ -31,9 +32,26 @@ from bvhtune.bvh import cache_lock  # noqa: F401  (numba's cache writes serialis
 
 _RENDER_DIR = Path(__file__).resolve().parent
 _BVH_DIR = _RENDER_DIR.parent / "bvh"
-#: files whose code the render kernels compile in
-DEPENDENCIES = tuple(sorted(_RENDER_DIR.glob("*.py"))) + tuple(
-    _BVH_DIR / name for name in ("traverse.py", "pointers.py", "flat.py"))
+#: a line opening with one of numba's decorators: the module defines numba code, which the
+#: kernels may compile in
+_NUMBA_DECORATOR = re.compile(r"^@(?:numba\.)?(?:njit|jit|intrinsic|overload\w*|generated_jit)\b",
+                              re.M)
+
+
+def defines_numba_code(path: Path) -> bool:
+    try:
+        text = path.read_text()
+    except OSError:
+        return True  # cannot tell: keep it in the fingerprint
+    return _NUMBA_DECORATOR.search(text) is not None
+
+
+#: files whose code the render kernels compile in: the render modules that define numba code
+#: (not ``session.py``, ``bench.py``, ``preview.py``, ``film.py``, which only call the kernels,
+#: so editing them does not recompile the renderer) and the traversal's modules.  A test
+#: checks that no module listed here imports from a render module left out.
+DEPENDENCIES = tuple(p for p in sorted(_RENDER_DIR.glob("*.py")) if defines_numba_code(p)) + \
+    tuple(_BVH_DIR / name for name in ("traverse.py", "pointers.py", "flat.py"))
 
 
 @functools.lru_cache(maxsize=1)
