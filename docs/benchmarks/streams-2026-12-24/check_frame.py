@@ -4,11 +4,13 @@
 HEAD's integrator (single-ray kernels) against the working tree's (streams): image, counters
 and recorded rays bit for bit, on every stand-in, plain and robust, with recording."""
 import sys, numpy as np, numba
-sys.path.insert(0, '/work/main/docs/benchmarks/shading-2026-12-24')
+from pathlib import Path
+ROOT = Path(__file__).resolve().parents[3]
+sys.path.insert(0, str(ROOT / 'docs/benchmarks/shading-2026-12-24'))
 from copies import make_copy
 import importlib
 make_copy(open('/tmp/exp/integ_head.py').read(), 'integ_old', '/tmp/exp/ic')
-make_copy(open('/work/main/src/bvhtune/render/integrator.py').read(), 'integ_new', '/tmp/exp/ic')
+make_copy(open(ROOT / 'src/bvhtune/render/integrator.py').read(), 'integ_new', '/tmp/exp/ic')
 old, new = importlib.import_module('integ_old'), importlib.import_module('integ_new')
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 from bvhtune.render.preview import first_camera

@@ -1,10 +1,19 @@
-"""Generate copy_q.py: the two-rays-in-flight chunk with the step body written out per slot."""
-import re
-src = open('/tmp/exp/copy_a.py').read()
-pair = open('/tmp/exp/pair_code.txt').read()
+"""A copy of the traversal module whose closest-hit chunk keeps several rays in flight, the
+step body written out once per slot, its state in registers (README, "State in registers").
+
+    python3 gen_registers.py OLD.py a,b,c,d 1 /tmp/exp/copy_u.py   # 4 slots, with the prefetch
+
+``OLD.py`` is the module before the change with absolute imports (README, "Scripts");
+``pair_code.txt`` beside this file gives the node prefetch and the hit writer.
+"""
+import sys
+from pathlib import Path
+
+_PAIR = Path(__file__).with_name("pair_code.txt").read_text()
 # keep _prefetch_node and _write_hit from pair_code
-pre = pair[:pair.index('@njit(cache=True, inline="always")\ndef _step(')]
-wh = pair[pair.index('@njit(cache=True, inline="always")\ndef _write_hit('):pair.index('@njit(cache=True, error_model="numpy")\ndef _closest_chunk(')]
+PRE = _PAIR[:_PAIR.index('@njit(cache=True, inline="always")\ndef _step(')]
+WRITE_HIT = _PAIR[_PAIR.index('@njit(cache=True, inline="always")\ndef _write_hit('):
+                  _PAIR.index('@njit(cache=True, error_model="numpy")\ndef _closest_chunk(')]
 
 STEP = '''
 done_X = False
@@ -140,7 +149,7 @@ if done_X:
         _write_hit(bvh, i_X, np.inf, _NO_HIT, 0.0, 0.0, -1, t_out, prim_out, uv_out, ng_out)
     else:
         _write_hit(bvh, i_X, best_t_X, best_prim_X, best_u_X, best_v_X, best_at_X, t_out, prim_out, uv_out, ng_out)
-''' 
+'''
 PREF = '''
 elif node_X >= 0:
     _prefetch_node(nodes, node_X)
@@ -198,11 +207,13 @@ def _closest_chunk(bvh, alpha, origins, directions, tmin, tmax, start, stop, t_o
             body += ind(slot(PREF, s), 12)
     return body
 
-import sys
-slots = sys.argv[1].split(",")
-prefetch = sys.argv[2] == "1"
-out = sys.argv[3]
-start = src.index('@njit(cache=True, error_model="numpy")\ndef _closest_chunk(')
-end = src.index('@njit(cache=True, error_model="numpy")\ndef _any_chunk(')
-new = src[:start] + pre + wh + chunk(slots, prefetch) + "\n\n" + src[end:]
-open(out, "w").write(new)
+def replace_chunk(src, chunk_source):
+    """``src`` (the old module) with its ``_closest_chunk`` replaced by ``chunk_source``."""
+    start = src.index('@njit(cache=True, error_model="numpy")\ndef _closest_chunk(')
+    end = src.index('@njit(cache=True, error_model="numpy")\ndef _any_chunk(')
+    return src[:start] + PRE + WRITE_HIT + chunk_source + "\n\n" + src[end:]
+
+
+if __name__ == "__main__":
+    old, slots, prefetch, out = sys.argv[1], sys.argv[2].split(","), sys.argv[3] == "1", sys.argv[4]
+    Path(out).write_text(replace_chunk(Path(old).read_text(), chunk(slots, prefetch)))

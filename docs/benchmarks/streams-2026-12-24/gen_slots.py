@@ -1,21 +1,20 @@
-"""copy_k{K}.py: K rays in flight, state in small slot arrays, one step body in a loop over slots."""
+"""A copy of the traversal module whose closest-hit chunk keeps K rays in flight, their state in
+small slot arrays, one step body (gen_registers.py's) in a loop over the slots (README, "State
+in slot arrays").
+
+    python3 gen_slots.py OLD.py 8 /tmp/exp/copy_k8.py
+
+``OLD.py`` as for gen_registers.py, which this script imports (run it from this folder).
+"""
 import sys
-sys.path.insert(0, '/tmp/exp')
-import importlib.util
-spec = importlib.util.spec_from_file_location("g", "/tmp/exp/gen_pair.py")
-src_gen = open('/tmp/exp/gen_pair.py').read()
-STEP = src_gen[src_gen.index("STEP = '''") + 10: src_gen.index("'''", src_gen.index("STEP = '''") + 10)]
-K = int(sys.argv[1]); out = sys.argv[2]
-src = open('/tmp/exp/copy_a.py').read()
-pair = open('/tmp/exp/pair_code.txt').read()
-pre = pair[:pair.index('@njit(cache=True, inline="always")\ndef _step(')]
-wh = pair[pair.index('@njit(cache=True, inline="always")\ndef _write_hit('):pair.index('@njit(cache=True, error_model="numpy")\ndef _closest_chunk(')]
+from pathlib import Path
+
+from gen_registers import STEP, ind, replace_chunk
+
+OLD, K, OUT = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 step = (STEP.replace("stack_ref_X[", "sref[sb + ").replace("stack_t_X[", "stt[sb + ")
         .replace("dist_p_X", "dist_p").replace("dist_X", "dist").replace("lt_X", "lt")
         .replace("lu_X", "lu").replace("lv_X", "lv").replace("_X", ""))
-
-def ind(text, n):
-    return "\n".join((" " * n + l) if l.strip() else l for l in text.strip("\n").split("\n")) + "\n"
 
 START = '''
 s_ray[s] = -1
@@ -117,9 +116,7 @@ def _closest_chunk(bvh, alpha, origins, directions, tmin, tmax, start, stop, t_o
                 s_bu[s], s_bv[s], s_ba[s], s_far[s] = best_u, best_v, best_at, far32
                 s_vis[s], s_tst[s] = visits, tests
 '''
-start = src.index('@njit(cache=True, error_model="numpy")\ndef _closest_chunk(')
-end = src.index('@njit(cache=True, error_model="numpy")\ndef _any_chunk(')
-new = src[:start] + pre + wh + body + "\n\n" + src[end:]
+new = replace_chunk(Path(OLD).read_text(), body)
 new = new.replace("from bvhtune.bvh.pointers import stack_buffer_float64, stack_buffer_int32",
                   "from bvhtune.bvh.pointers import stack_buffer_float64, stack_buffer_int32, _make_stack_buffer\nstack_buffer_int64 = _make_stack_buffer(types.int64)")
-open(out, "w").write(new)
+Path(OUT).write_text(new)
