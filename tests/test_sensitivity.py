@@ -4,6 +4,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -147,6 +149,22 @@ def test_the_study_runs_at_the_path_positions_and_reanalyses_from_its_table(stud
     shares = analysis.groupby("camera")["mu_star_share"].sum()
     assert np.allclose(shares, 1.0)
     pd.testing.assert_frame_equal(analyse_morris(samples, seed=1), analysis)
+
+
+def test_one_trajectory_reports_no_spread_and_no_warning(study):
+    samples, analysis = study
+    one = samples[samples["trajectory"] <= 0]              # trajectory 0 and the recommended
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                     # numpy's ddof warning included
+        table = analyse_morris(one, seed=1)
+    assert table["n_trajectories"].eq(1).all() and len(table) == len(analysis) > 0
+    # one elementary effect per parameter: no σ, and no confidence (not a confidence of 0)
+    assert table["sigma"].isna().all() and table["mu_star_conf"].isna().all()
+    assert (table["mu_star"] == table["mu"].abs()).all()
+    assert np.isfinite(table["mu_star_share"]).all()
+    # four trajectories have both spreads
+    assert analysis["n_trajectories"].eq(4).all()
+    assert np.isfinite(analysis["sigma"]).all() and np.isfinite(analysis["mu_star_conf"]).all()
 
 
 def test_bad_arguments_are_named():

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import warnings
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -285,16 +286,26 @@ def analyse_morris(samples: pd.DataFrame, *, levels: int = DEFAULT_LEVELS, seed:
             continue
         X = g[[f"u_{name}" for name in free]].to_numpy(dtype=np.float64).reshape(-1, size,
                                                                                   len(free))
-        result = morris_analyze.analyze(problem, X[ok].reshape(-1, len(free)),
-                                        values[ok].ravel(), num_resamples=num_resamples,
-                                        conf_level=conf_level, num_levels=levels,
-                                        seed=int(seed))
+        single = int(ok.sum()) == 1
+        with warnings.catch_warnings():
+            if single:
+                # SALib's σ is a sample standard deviation (ddof = 1): over one trajectory
+                # numpy warns and returns NaN; both spreads are replaced just below
+                warnings.filterwarnings("ignore", category=RuntimeWarning)
+            result = morris_analyze.analyze(problem, X[ok].reshape(-1, len(free)),
+                                            values[ok].ravel(), num_resamples=num_resamples,
+                                            conf_level=conf_level, num_levels=levels,
+                                            seed=int(seed))
         mu_star = np.asarray(result["mu_star"], dtype=np.float64)
         total = mu_star.sum()
         for j, name in enumerate(free):
+            # One trajectory has one elementary effect per parameter: no spread to report.
+            # SALib's σ is then NaN and its bootstrap confidence of μ* 0 (every resample
+            # the same effect), which would read as certainty; both are undefined (NaN).
+            sigma = np.nan if single else float(result["sigma"][j])
+            conf = np.nan if single else float(result["mu_star_conf"][j])
             out.append({**base, "parameter": name, "mu": float(result["mu"][j]),
-                        "mu_star": float(mu_star[j]), "sigma": float(result["sigma"][j]),
-                        "mu_star_conf": float(result["mu_star_conf"][j]),
+                        "mu_star": float(mu_star[j]), "sigma": sigma, "mu_star_conf": conf,
                         "mu_star_share": float(mu_star[j] / total) if total > 0 else 0.0})
     table = pd.DataFrame(out, columns=list(ANALYSIS_COLUMNS))
     for name in ("mu", "mu_star", "sigma", "mu_star_conf", "mu_star_share"):
