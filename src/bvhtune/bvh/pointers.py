@@ -13,7 +13,8 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["as_int32_ptr", "as_int64_ptr", "as_float32_ptr", "as_voidptr", "call_thread_local_alloc"]
+__all__ = ["as_int32_ptr", "as_int64_ptr", "as_float32_ptr", "as_voidptr", "call_thread_local_alloc",
+           "stack_buffer_int32", "stack_buffer_float32", "stack_buffer_float64"]
 
 
 def _make_cast(target):
@@ -79,4 +80,5 @@ def _make_stack_buffer(element):
 
 
 stack_buffer_int32 = _make_stack_buffer(types.int32)
+stack_buffer_float32 = _make_stack_buffer(types.float32)
 stack_buffer_float64 = _make_stack_buffer(types.float64)

@@ -104,7 +104,7 @@ from numba.extending import intrinsic, overload
 
 from .flat import (BLOCK_ID_ROW, BLOCK_LANES, BLOCK_ROWS, CODE_ROW, LEAF_COUNT_BITS, NODE_ROWS,
                    FlatBVH)
-from .pointers import stack_buffer_float64, stack_buffer_int32
+from .pointers import stack_buffer_float32, stack_buffer_float64, stack_buffer_int32
 
 __all__ = ["ray_closest_hit", "ray_any_hit", "bvh_view", "ray_closest_hit_view", "ray_any_hit_view",
            "ray_closest_hit_masked_view", "ray_any_hit_masked_view", "alpha_view", "AlphaMask",
@@ -141,19 +141,6 @@ def _cttz(typingctx, x):
         return builder.cttz(args[0], ir.Constant(ir.IntType(1), 1))
 
     return x(x), codegen
-
-
-@intrinsic
-def _stack_buffer_float32(typingctx, count):
-    """``count`` float32 on the machine stack of the calling function (entry-block alloca)."""
-    if not isinstance(count, types.IntegerLiteral):
-        return None
-    n = count.literal_value
-
-    def codegen(context, builder, signature, args):
-        return cgutils.alloca_once(builder, ir.FloatType(), size=n)
-
-    return types.CPointer(types.float32)(count), codegen
 
 
 @intrinsic
@@ -703,10 +690,10 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     near32 = _float32_down(tmin)
     far32 = _float32_up(tmax)   # the query's end, then the closest hit so far, rounded up
     # lane entry distances, and the traversal stack, on the machine stack: no heap per ray
-    dist_p = _stack_buffer_float32(8)
+    dist_p = stack_buffer_float32(8)
     dist = carray(dist_p, 8)
     stack_ref = carray(stack_buffer_int32(STACK_SIZE), STACK_SIZE)
-    stack_t = carray(_stack_buffer_float32(STACK_SIZE), STACK_SIZE)
+    stack_t = carray(stack_buffer_float32(STACK_SIZE), STACK_SIZE)
     lt = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)  # a leaf block's t, u, v
     lu = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
     lv = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
@@ -841,7 +828,7 @@ def _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
     kx, ky, kz, sx, sy, sz = _ray_space(dx, dy, dz) if robust else (0, 1, 2, 0.0, 0.0, 1.0)
     near32 = _float32_down(tmin)
     far32 = _float32_up(tmax)
-    dist_p = _stack_buffer_float32(8)
+    dist_p = stack_buffer_float32(8)
     stack_ref = carray(stack_buffer_int32(STACK_SIZE), STACK_SIZE)
     lt = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
     lu = carray(stack_buffer_float64(BLOCK_LANES), BLOCK_LANES)
