@@ -351,6 +351,32 @@ def test_repeats_trade_costs_grow_and_render_cost_has_no_width(run):
     assert len(prefix_rounds(raw, 1)) == len(raw) // 3
 
 
+def test_repeats_trade_width_shrinks_with_every_repeat_count():
+    # nine distinct repeats per configuration: the percentiles of the medians of 1 and of 3
+    # draws are both the smallest and largest repeat, so only a standard error tells R = 3
+    # from R = 1 (confirm_repeats' docstring)
+    rng = np.random.default_rng(5)
+    rows = []
+    for unit in range(4):
+        render = rng.lognormal(np.log(0.004), 0.3, size=9)
+        for round_ in range(9):
+            rows.append({"scene": "car", "camera": unit, "config_key": f"{unit:016x}",
+                         "round": round_, "order": round_, "feasible": True, "build_s": 0.01,
+                         "render_s": float(render[round_]), "node_visits": 100,
+                         "triangle_tests": 50, "rays": 10, "error": ""})
+    raw = pd.DataFrame(rows)
+    trade = repeats_trade(raw, ["render_time", "render_cost"], n_resamples=2000)
+    widths = trade[trade["objective"] == "render_time"].set_index("repeats")
+    width = widths["median_relative_width"]
+    assert list(width.index) == [1, 3, 5, 9]
+    assert (np.diff(width.to_numpy()) < 0).all() and (width > 0).all()
+    # the median of nine repeats: about 1.25 / sqrt(9) of one repeat's spread; far below R = 1
+    assert width[9] < 0.6 * width[1]
+    assert (trade.loc[trade["objective"] == "render_cost", "median_relative_width"] == 0).all()
+    with pytest.raises(ValueError, match="confidence"):
+        repeats_trade(raw, ["render_time"], confidence=1.0)
+
+
 def test_headline_widths_of_render_cost_do_not_change_with_repeats(run):
     ev = run.evaluation
 

@@ -253,7 +253,7 @@ def confirmation_section(meta: Sequence[dict], trade: pd.DataFrame | None = None
         out += ["What a repeat is worth (the confirmation's rounds re-used as R-repeat "
                 "confirmations; bvhtune.evaluate.tradeoff.confirm_repeats):", "",
                 "| objective | R | measurements | cost | relative cost | median relative "
-                "width of a confirmed value |", "|---|---|---|---|---|---|"]
+                "width of a confirmed value (2·z standard errors) |", "|---|---|---|---|---|---|"]
         for r in trade.to_dict("records"):
             out.append(f"| {r['objective']} | {int(r['repeats'])} | {int(r['measurements'])} | "
                        f"{float(r['cost_s']):.2f} s | {float(r['relative_cost']):.2f} | "

@@ -14,10 +14,15 @@ the prefix convention of :mod:`bvhtune.evaluate.tradeoff.repeats`).  Per R and o
   the first R rounds (every repeat builds and renders, whatever the objective);
   ``relative_cost`` against the smallest R;
 * ``median_relative_width`` — the precision of one confirmed value: for every measured
-  configuration, the width of the central ``confidence`` interval of the median of R
-  repeats, over the configuration's own distribution of repeats (an m-out-of-n bootstrap:
-  R draws with replacement from its ``max(R)`` repeats), relative to the median; the
-  median of those widths over the configurations;
+  configuration, the standard error of the median of R repeats, over the configuration's
+  own distribution of repeats (an m-out-of-n bootstrap: R draws with replacement from its
+  ``max(R)`` repeats), as the normal interval's width 2·z·SE at ``confidence`` relative to
+  the median; the median of those widths over the configurations.  A standard error, not
+  the bootstrap medians' percentiles: with ``max(R)`` = 9 repeats the medians of R draws
+  take only the 9 measured values, and their 2.5% and 97.5% points are the smallest and
+  the largest repeat at R = 1 and at R = 3 alike (the median of 3 draws is the smallest
+  repeat with probability 3.4% > 2.5%), so a percentile width would show R = 3 buying
+  nothing over R = 1 whatever the measurements;
 * with ``headline`` — the interval width of every headline number when the metrics are
   computed from the R-repeat confirmation (:func:`headline_widths`); the caller passes
   the function from confirmed medians to intervals (phase 2: confirmed metrics and
@@ -41,7 +46,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy.stats import kendalltau
+from scipy.stats import kendalltau, norm
 
 from bvhtune import contracts
 from bvhtune.bvh.config import PARAMETER_NAMES
@@ -85,15 +90,17 @@ def prefix_rounds(raw: pd.DataFrame, repeats: int) -> pd.DataFrame:
 
 
 def _relative_width(values: np.ndarray, r: int, rng: np.random.Generator, n: int,
-                    confidence: float) -> float:
+                    z: float) -> float:
+    """2·z·SE of the median of ``r`` repeats drawn from ``values``, over their median."""
     if values.size == 0:
         return np.nan
-    draws = rng.choice(values, size=(n, r), replace=True)
-    medians = np.median(draws, axis=1)
-    alpha = (1.0 - confidence) / 2.0
-    low, high = np.quantile(medians, [alpha, 1.0 - alpha])
     centre = float(np.median(values))
-    return float((high - low) / centre) if centre > 0 else np.nan
+    if not centre > 0:
+        return np.nan
+    if np.ptp(values) == 0:
+        return 0.0  # every repeat equal (render_cost): exactly no spread, not rounding's
+    draws = rng.choice(values, size=(n, r), replace=True)
+    return float(2.0 * z * np.median(draws, axis=1).std() / centre)
 
 
 def repeats_trade(raw: pd.DataFrame, objectives: Sequence[str],
@@ -106,6 +113,9 @@ def repeats_trade(raw: pd.DataFrame, objectives: Sequence[str],
     available = _available_rounds(raw)
     if repeats[-1] > available:
         raise ValueError(f"{repeats[-1]} repeats asked for; the confirmation measured {available}")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must lie strictly between 0 and 1, got {confidence!r}")
+    z = float(norm.ppf(0.5 + confidence / 2.0))
     ok = raw[raw["feasible"].astype(bool)]
     units = {k: g.sort_values("round") for k, g in
              ok.groupby(["scene", "camera", "config_key"], sort=True)}
@@ -122,7 +132,7 @@ def repeats_trade(raw: pd.DataFrame, objectives: Sequence[str],
             widths = []
             for g in units.values():
                 values = np.array([objective_value(objective, x) for x in g.to_dict("records")])
-                widths.append(_relative_width(values, r, rng, n_resamples, confidence))
+                widths.append(_relative_width(values, r, rng, n_resamples, z))
             rows.append({"objective": objective, "repeats": r, "configurations": len(units),
                          "measurements": int(len(part)), "cost_s": cost,
                          "relative_cost": cost / base_cost if base_cost > 0 else np.nan,
