@@ -270,6 +270,7 @@ def draw_model_size(summary: pd.DataFrame):
                            "all scenes in the model-size summary")
     objectives = _objectives(summary)
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     fig, axes = plt.subplots(len(objectives), 3, figsize=(11, 3.2 * len(objectives)),
                              layout="constrained", squeeze=False)
@@ -310,7 +311,10 @@ def draw_model_size(summary: pd.DataFrame):
             ax.set_xlabel("Learned state [bytes]", fontsize="small")
             ax.set_ylabel(ylabel, fontsize="small")
             ax.set_title(OBJECTIVE_LABELS.get(objective, objective), fontsize="small")
-            ax.tick_params(labelsize="x-small")
+            # log axes spanning less than a decade label their minor ticks, in the default
+            # size unless told; they overlap at this width
+            ax.tick_params(which="both", labelsize="x-small")
+            ax.xaxis.set_minor_formatter(NullFormatter())
             ax.grid(alpha=0.3, which="both")
     handles, labels = axes[0][0].get_legend_handles_labels()
     if handles:
@@ -342,8 +346,12 @@ def draw_repeats(summary: pd.DataFrame):
         for column, style, label in metrics:
             left.plot(rows["repeats"], rows[column], style, color=colour, ms=4,
                       label=f"{label} ({objective})")
+        # each objective's own top configurations: a total-time search's best build fast,
+        # so measuring them costs less than measuring a render-time search's
         right.plot(rows["repeats"], 1e3 * rows["median_cost_per_measurement_s"], "-o",
-                   color=colour, label=OBJECTIVE_LABELS.get(objective, objective))
+                   color=colour,
+                   label=f"top configurations of the {OBJECTIVE_LABELS.get(objective, objective)}"
+                         " searches")
     for ax in (left, right):
         ax.set_xlabel("Repeats per measurement", fontsize="small")
         ax.set_xticks(sorted(summary["repeats"].unique()))
@@ -353,7 +361,7 @@ def draw_repeats(summary: pd.DataFrame):
     left.set_ylim(-1.05, 1.05)
     left.set_title("Ranking stability of the search's top configurations", fontsize="small")
     left.legend(fontsize=6, loc="lower right")
-    right.set_ylabel("Seconds per measurement [ms] (median)", fontsize="small")
-    right.set_title("What the repeats cost (build + render, every repeat)", fontsize="small")
+    right.set_ylabel("Cost per measurement [ms] (median)", fontsize="small")
+    right.set_title("What the repeats cost (build + render of every repeat)", fontsize="small")
     right.legend(fontsize="x-small")
     return fig
