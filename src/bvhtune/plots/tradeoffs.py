@@ -254,7 +254,7 @@ def draw_hybrid_run(summary: pd.DataFrame, scenes: Sequence[str] | None = None):
                         alpha=style["alpha"], lw=0.9,
                         label=f"extrapolated, {predictor}, {start} start")
         _label_panel(ax, f"{scene} — {OBJECTIVE_LABELS.get(objective, objective)}",
-                     "ε (probability of exploring)", "Time over the path / pure search")
+                     "ε (probability of exploring)", "Path time / pure search")
     return _finish(fig, first, 3,
                    "The ε-greedy hybrid tuner run along the camera paths (§4, §5)")
 
