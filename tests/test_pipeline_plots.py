@@ -105,6 +105,57 @@ def test_fig5_lines_are_the_predictions_and_the_roofline():
     assert "time saved by not searching" in labels and "missed potential gain" in labels
 
 
+def _confirmed(metrics: pd.DataFrame, scale: float = 1.5) -> pd.DataFrame:
+    """The synthetic table as bvhtune.evaluate.confirmed makes it: the single values kept as
+    <name>_single, the confirmed ones under <name> (here 0.9 of the predictions, the
+    roofline 1.1 of the single best, the recommended scale times its single value)."""
+    from bvhtune.evaluate.confirmed import PREDICTOR_SUBSTITUTED
+    out = metrics.copy()
+    for c in PREDICTOR_SUBSTITUTED:
+        if c in out.columns:
+            out[f"{c}_single"] = out[c]
+    out["predicted_value"] = 0.9 * out["predicted_value_single"]
+    out["roofline_value"] = 1.1 * out["roofline_value_single"]
+    out["recommended_value"] = scale * out["recommended_value_single"]
+    out["search_scale"] = scale
+    return out
+
+
+def test_fig5_draws_one_kind_of_value_confirmed_or_single():
+    single = _predictor_metrics()
+    table = _confirmed(single)
+    rows = table[(table["scene"] == "car") & (table["camera"] == 3)]
+
+    def lines(fig):
+        ax = fig.axes[0]
+        flat = {round(float(line.get_ydata()[0]), 9) for line in ax.lines
+                if len(set(np.atleast_1d(line.get_ydata()))) == 1}
+        curve = [line for line in ax.lines if len(line.get_ydata()) == 4][0].get_ydata()
+        return flat, np.asarray(curve), ax.get_title()
+
+    # a confirmed table draws confirmed lines and the frames at the confirmation's speed
+    flat, curve, title = lines(example.draw_example_trace(_searches(), table, "car", camera=3))
+    expected = {round(1e3 * v, 9) for v in rows["predicted_value"]}
+    expected.add(round(1e3 * rows["roofline_value"].iloc[0], 9))
+    assert expected <= flat and "confirmed values" in title
+    recommended = 1e3 * rows["recommended_value_single"].iloc[0]
+    assert np.allclose(curve, 1.5 * np.array([12.0, 15.0, recommended, 10.0]))
+    # the infeasible frame is the recommended configuration's confirmed value
+    assert np.isclose(curve[2], 1e3 * rows["recommended_value"].iloc[0])
+    # the same table drawn single: the single lines and the frames as measured
+    flat, curve, title = lines(example.draw_example_trace(_searches(), table, "car", camera=3,
+                                                          values="single"))
+    expected = {round(1e3 * v, 9) for v in rows["predicted_value_single"]}
+    expected.add(round(1e3 * rows["roofline_value_single"].iloc[0], 9))
+    assert expected <= flat and "single values" in title
+    assert not {round(1e3 * v, 9) for v in rows["predicted_value"]} & flat
+    assert np.allclose(curve, [12.0, 15.0, recommended, 10.0])
+    with pytest.raises(ValueError, match="confirmed predictor metrics table"):
+        example.draw_example_trace(_searches(), single, "car", camera=3, values="confirmed")
+    with pytest.raises(ValueError, match="values must be one of"):
+        example.draw_example_trace(_searches(), table, "car", camera=3, values="both")
+
+
 def test_fig5_names_the_validation_cameras_when_the_camera_is_not_one():
     with pytest.raises(ValueError, match=r"\[3, 7\]"):
         example.draw_example_trace(_searches(), _predictor_metrics(), "car", camera=5)

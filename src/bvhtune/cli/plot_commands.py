@@ -117,7 +117,7 @@ def plot_example(args) -> int:
     searches = read_table(args.searches, "searches")
     metrics = read_table(args.metrics, "predictor_metrics")
     fig = draw_example_trace(searches, metrics, args.scene, args.objective, args.split,
-                             args.camera, args.shade)
+                             args.camera, args.shade, args.values)
     return _save(fig, args)
 
 
@@ -222,6 +222,10 @@ def register(subparsers) -> None:
                    help="a validation camera of the split (default: the first)")
     p.add_argument("--shade", choices=("nearest", "rbf"), default="rbf",
                    help="predictor whose saved and missed areas are shaded (paper: RBF)")
+    p.add_argument("--values", choices=("confirmed", "single"), default=None,
+                   help="draw the confirmed values (the search's frames at the "
+                        "confirmation's speed) or single frames, the paper's method "
+                        "(default: confirmed when the metrics table is confirmed)")
 
     metrics = {"--metrics": "predictor_metrics"}
     _figure(figures, "speedup", "Fig. 6 / Fig. 9: predictor speedups over the search per "
