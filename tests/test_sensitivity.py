@@ -357,3 +357,10 @@ def test_the_figures_are_written(study, tmp_path):
         assert path.stat().st_size > 1000
     with pytest.raises(ValueError, match="objective"):
         draw_morris_heatmap(analysis, "total_time")
+    # seven scenes' pairs: a grid of three panels per row, one panel per scene, in order
+    pairs = pd.concat([result.pairs.assign(scene=f"s{i}") for i in range(7)])
+    fig = draw_interactions(pairs, "render_cost", top=4, scenes=[f"s{i}" for i in range(7)])
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title().split(" ")[0] for ax in shown] == [f"s{i}" for i in range(7)]
+    assert len({round(ax.get_position().x0, 3) for ax in shown}) == 3
+    assert all(len(ax.patches) == 4 for ax in shown)

@@ -145,8 +145,17 @@ def draw_interactions(pairs: pd.DataFrame, objective: str, top: int = 5,
     rows = require_rows(rows[rows["position"] == position],
                         f"Sobol pairs at position {position!r}")
     order = scene_order(rows["scene"], scenes)
-    fig, axes = new_figure(width=max(COLUMN_WIDTH, 2.2 * len(order)), height=0.5 * top + 1.6,
-                           ncols=len(order), sharey=False)
+    # a grid of at most three panels per row: the pair names take half a panel's width
+    ncols = min(3, len(order))
+    nrows = -(-len(order) // ncols)
+    import matplotlib.pyplot as plt
+
+    fig, grid = plt.subplots(nrows, ncols, figsize=(max(COLUMN_WIDTH, 3.8 * ncols),
+                                                    (0.32 * top + 1.0) * nrows + 0.5),
+                             squeeze=False, layout="constrained")
+    axes = list(grid.flat)
+    for ax in axes[len(order):]:
+        ax.set_visible(False)
     colour = OBJECTIVE_COLOURS[objective]
     for ax, scene in zip(axes, order):
         g = rows[rows["scene"] == scene].nlargest(top, "S2")[::-1]
@@ -158,6 +167,8 @@ def draw_interactions(pairs: pd.DataFrame, objective: str, top: int = 5,
         ax.axvline(0, color="grey", lw=0.6)
         ax.set_title(scene + ("" if reliable else " (R² poor)"), fontsize="small")
         ax.set_xlabel("S2", fontsize="small")
+        ax.tick_params(axis="x", labelsize="x-small")
+        ax.xaxis.set_major_locator(plt.MaxNLocator(4))
     fig.suptitle(f"Most interacting pairs (second-order Sobol on the surrogate), "
                  f"{OBJECTIVE_LABELS[objective]}", fontsize="medium")
     return fig
