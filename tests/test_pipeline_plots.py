@@ -87,6 +87,23 @@ def test_fig4_draws_one_box_per_scene_and_objective_with_the_median():
     assert medians == {"render_time": [1.2, 1.1], "total_time": [1.0, 2.5]}
 
 
+def test_fig2_marks_each_search_s_unbuildable_iterations_apart():
+    from bvhtune.plots.traces import draw_tuning_traces
+    rows = []
+    for objective, failed in (("render_time", {1, 3}), ("total_time", {1})):
+        for i in range(5):
+            rows.append({"scene": "car", "camera": 0, "objective": objective, "iteration": i,
+                         "feasible": i not in failed, "build_s": 0.01, "render_s": 0.002})
+    recommended = pd.DataFrame([{**rows[0], "iteration": -1, "feasible": True,
+                                 "objective": o} for o in ("render_time", "total_time")])
+    fig = draw_tuning_traces(pd.DataFrame(rows), recommended, "car", 0)
+    for ax in fig.axes:
+        marks = [line for line in ax.lines if line.get_marker() == "x" and len(line.get_xdata())]
+        # iteration 1 failed in both searches: two marks, at two heights, both visible
+        assert sorted(tuple(line.get_xdata()) for line in marks) == [(1,), (1, 3)]
+        assert len({float(line.get_ydata()[0]) for line in marks}) == 2
+
+
 def test_fig5_lines_are_the_predictions_and_the_roofline():
     metrics = _predictor_metrics()
     fig = example.draw_example_trace(_searches(), metrics, "car", "render_time", 0, camera=3)

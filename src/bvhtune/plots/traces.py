@@ -81,16 +81,17 @@ def draw_tuning_traces(traces: pd.DataFrame, recommended: pd.DataFrame, scene: s
     for ax, (panel, label) in zip(axes, _PANELS):
         # both searches start from the same simplex, so their first iterations coincide:
         # the render-time search is drawn wider, underneath
-        for objective, width in zip(searches, (2.4, 1.0)):
+        for row, (objective, width) in enumerate(zip(searches, (2.4, 1.0))):
             times = searches[objective]
             ax.plot(times["iteration"], 1e3 * times[panel], color=OBJECTIVE_COLOURS[objective],
                     lw=width, marker=".", ms=3,
                     label=f"search minimising {OBJECTIVE_LABELS[objective]}")
             # an iteration whose configuration Embree could not build renders nothing: a
-            # gap in the curve, marked on the axis
+            # gap in the curve, marked on the axis, one row of marks per search (the two
+            # searches' first iterations coincide, and one mark would hide the other)
             failed = times["iteration"][~np.isfinite(times[panel])]
             if len(failed):
-                ax.plot(failed, np.zeros(len(failed)), ls="none", marker="x", ms=5,
+                ax.plot(failed, np.full(len(failed), 0.04 * row), ls="none", marker="x", ms=5,
                         color=OBJECTIVE_COLOURS[objective], transform=ax.get_xaxis_transform(),
                         clip_on=False)
         if np.isfinite(rec_times[panel]):
