@@ -313,6 +313,27 @@ def test_paper_numbers_are_the_papers():
         paper_number("mean_break_even", objective="total_time", predictor="rbf")
 
 
+def test_every_measuring_job_s_benchmark_gets_its_stage(tmp_path):
+    stems = {"probe_fireplace_room": "probe", "tune_vokselia_spawn_0": "tune",
+             "evaluate": "evaluate", "evaluate_table2": "evaluate, the other camera normalisations",
+             "confirm_trade": "confirmation: what a repeat is worth",
+             "confirm_frame_size": "confirmation: the frame size",
+             "confirm_fireplace_room": "confirmation",
+             "sensitivity_morris_car": "sensitivity: Morris",
+             "reduced_car": "sensitivity: reduced searches",
+             "tradeoff_repeats": "trade-off studies", "unknown_job": "unknown"}
+    files = []
+    for i, stem in enumerate(stems):
+        files.append(tmp_path / f"{stem}.tsv")
+        files[-1].write_text(f"s\th:m:s\n{1.5 + i}\t0:00:01\n")
+    table = summary.read_benchmarks(files)
+    assert dict(zip(table["job"], table["stage"])) == stems
+    assert table["wall_s"].tolist() == [1.5 + i for i in range(len(stems))]
+    (tmp_path / "bad.tsv").write_text("x\n")
+    with pytest.raises(ValueError, match=r"bad\.tsv: a Snakemake benchmark file"):
+        summary.read_benchmarks([tmp_path / "bad.tsv"])
+
+
 def test_summary_records_machine_and_versions():
     versions = summary.software_versions()
     for name in ("python", "embree", "numba", "numpy", "embreex", "scikit-learn"):

@@ -153,7 +153,7 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
     given and timing=1 (registered as 1 by default); the preview renders on one thread (so
     two run side by side), and everything else only computes."""
     jobs = dry_run(tmp_path, cores=2)
-    seen = set()
+    seen, benchmarks, summary_inputs = set(), [], set()
     for rule, block in _job_blocks(jobs["_text"]):
         timing = (rule in ("probe", "evaluate", "tradeoff_hybrid_run", "tradeoff_model_size",
                           "tradeoff_repeats", "confirm", "confirm_trade",
@@ -163,14 +163,20 @@ def test_timing_jobs_claim_every_core_and_the_timing_resource(tmp_path):
             assert "threads: 2" in block, block
             assert re.search(r"resources:.*timing=1", block), block
             seen.add(rule)
+            benchmarks.append(re.search(r"benchmark: (\S+)", block).group(1))
         else:
             assert "timing=" not in block, block
+        if rule == "summary":
+            summary_inputs = set(re.search(r"input: (.*)", block).group(1).split(", "))
         if rule == "preview":
             assert "threads: 2" not in block, block  # one thread: Snakemake prints no line
     assert {"evaluate", "probe", "tune", "tradeoff_hybrid_run", "tradeoff_repeats", "confirm",
             "confirm_trade", "confirm_frame_size"} <= seen
     # the evaluation under the other camera normalisations renders too
     assert "evaluate_normalisation" in seen
+    # summary.md's run time counts every measuring job's wall time
+    assert len(benchmarks) == len(set(benchmarks)) > len(seen)
+    assert set(benchmarks) <= summary_inputs, sorted(set(benchmarks) - summary_inputs)
     assert "timing=1" in snakemake("-n", "--cores", "2", "--configfile",
                                    str(REPO / "config" / "test.yaml"), cwd=tmp_path).stdout
 

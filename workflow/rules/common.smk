@@ -496,6 +496,40 @@ def drift_file(job):
     return artifact_path("drift", job=job)
 
 
+def measuring_jobs():
+    """The timing jobs, probes aside, that summary.md reports on (their drift tables and
+    benchmark files are named by them): the tune jobs and evaluations, Morris and the
+    reduced searches when on, and with the confirmation on, its jobs, its trade studies
+    and the trade-off studies that measure (their drift makes the summary wait for them).
+    Call it inside an input function: the later rule files define SENSITIVE and REDUCING.
+    """
+    return [
+        *tune_jobs(),
+        "evaluate",
+        *[f"evaluate_{reading}" for reading in OTHER_NORMALISATIONS],
+        *([f"confirm_{scene}" for scene in SCENES] if CONFIRMING else []),
+        *(["confirm_trade"] if _trade_scenes("trade") else []),
+        *(["confirm_frame_size"] if _trade_scenes("frame_size") else []),
+        *(
+            [f"sensitivity_morris_{scene}" for scene in SENS_SCENES]
+            if SENSITIVE
+            else []
+        ),
+        *([f"reduced_{scene}" for scene in SENS_SCENES] if REDUCING else []),
+        *(
+            ["tradeoff_hybrid_run", "tradeoff_model_size", "tradeoff_repeats"]
+            if CONFIRMING
+            else []
+        ),
+    ]
+
+
+def summary_benchmarks(wildcards):
+    """The benchmark files of the probes and of every measuring job the summary reports."""
+    jobs = [f"probe_{scene}" for scene in SCENES] + measuring_jobs()
+    return [f"{RESULTS}/benchmarks/{job}.tsv" for job in jobs]
+
+
 def confirmed_input():
     """The metrics' confirmed medians, when the confirmation runs (else nothing)."""
     return [artifact_path("confirmed_medians")] if CONFIRMING else []

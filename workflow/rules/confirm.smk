@@ -88,37 +88,18 @@ if CONFIRMING:
         """Every timing job's drift, flagged against the confirmed spread (the summary)."""
         input:
             medians=artifact_path("confirmed_medians"),
-            # every timing job's drift table (a function: the sensitivity and trade-off
-            # stages' switches are defined by later rule files): the tune, evaluate and
-            # confirmation jobs, the probes once their rule writes one, the trade studies, Morris and
-            # the reduced searches, and the trade-off studies that measure
+            # every timing job's drift table (common.smk's measuring_jobs, in a function:
+            # the sensitivity stages' switches are defined by later rule files), and the
+            # probes' once their rule writes one
             drift=lambda wildcards: [
                 drift_file(job)
                 for job in [
-                    *tune_jobs(),
-                    "evaluate",
-                    *[f"evaluate_{reading}" for reading in OTHER_NORMALISATIONS],
-                    *[f"confirm_{scene}" for scene in SCENES],
+                    *measuring_jobs(),
                     *(
                         [f"probe_{scene}" for scene in SCENES]
                         if "drift" in rules.probe.output.keys()
                         else []
                     ),
-                    *(["confirm_trade"] if _trade_scenes("trade") else []),
-                    *(["confirm_frame_size"] if _trade_scenes("frame_size") else []),
-                    *(
-                        [f"sensitivity_morris_{scene}" for scene in SENS_SCENES]
-                        if SENSITIVE
-                        else []
-                    ),
-                    *(
-                        [f"reduced_{scene}" for scene in SENS_SCENES]
-                        if REDUCING
-                        else []
-                    ),
-                    "tradeoff_hybrid_run",
-                    "tradeoff_model_size",
-                    "tradeoff_repeats",
                 ]
             ],
             code=stage_code("confirm"),

@@ -85,7 +85,7 @@ use rule evaluate as evaluate_normalisation with:
     log:
         f"{RESULTS}/logs/evaluate_{{reading}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/evaluate-{{reading}}.tsv"
+        f"{RESULTS}/benchmarks/evaluate_{{reading}}.tsv"
     params:
         reading=lambda wildcards: f"--camera-normalisation {wildcards.reading}",
         job=lambda wildcards: f"evaluate_{wildcards.reading}",

@@ -28,11 +28,8 @@ rule summary:
         scene_info=[artifact_path("scene_info", scene=s) for s in SCENES],
         config=artifact_path("resolved_config"),
         estimate=artifact_path("runtime_estimate"),
-        benchmarks=[
-            *expand(f"{RESULTS}/benchmarks/probe_{{scene}}.tsv", scene=SCENES),
-            *[f"{RESULTS}/benchmarks/{job}.tsv" for job in tune_jobs()],
-            f"{RESULTS}/benchmarks/evaluate.tsv",
-        ],
+        # every measuring job's wall time (those the summary waits for anyway)
+        benchmarks=summary_benchmarks,
         normalisations=[
             normalisation_file(reading, name)
             for reading in OTHER_NORMALISATIONS

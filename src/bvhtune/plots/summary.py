@@ -44,6 +44,8 @@ __all__ = [
     "run_size",
     "embree_version",
     "machine_info",
+    "BENCHMARK_STAGES",
+    "benchmark_stage",
     "read_benchmarks",
     "software_versions",
     "summary_markdown",
@@ -125,9 +127,34 @@ def software_versions() -> dict[str, str]:
 
 
 # -- inputs --------------------------------------------------------------------------------
+#: the measuring stages by their jobs' names (workflow/rules: a benchmark file is named by
+#: its job): a name, or a prefix ending in "_"; the first match wins
+BENCHMARK_STAGES = (
+    ("probe_", "probe"),
+    ("tune_", "tune"),
+    ("evaluate", "evaluate"),
+    ("evaluate_", "evaluate, the other camera normalisations"),
+    ("confirm_trade", "confirmation: what a repeat is worth"),
+    ("confirm_frame_size", "confirmation: the frame size"),
+    ("confirm_", "confirmation"),
+    ("sensitivity_morris_", "sensitivity: Morris"),
+    ("reduced_", "sensitivity: reduced searches"),
+    ("tradeoff_", "trade-off studies"),
+)
+
+
+def benchmark_stage(job: str) -> str:
+    """The stage of a measuring job (:data:`BENCHMARK_STAGES`); else the part of the name
+    before its first underscore."""
+    for key, stage in BENCHMARK_STAGES:
+        if job == key or (key.endswith("_") and job.startswith(key)):
+            return stage
+    return job.split("_", 1)[0]
+
+
 def read_benchmarks(paths: Iterable[str | os.PathLike]) -> pd.DataFrame:
-    """``job`` (file stem) and ``wall_s`` of Snakemake benchmark files (TSV, column ``s``);
-    the stage is the part of the stem before the first underscore (probe, tune, evaluate)."""
+    """``job`` (file stem), ``stage`` (:func:`benchmark_stage`) and ``wall_s`` of Snakemake
+    benchmark files (TSV, column ``s``)."""
     rows = []
     for path in paths:
         path = Path(path)
@@ -137,7 +164,7 @@ def read_benchmarks(paths: Iterable[str | os.PathLike]) -> pd.DataFrame:
             raise ValueError(f"{path}: not a Snakemake benchmark file ({exc})") from None
         if "s" not in table.columns or table.empty:
             raise ValueError(f"{path}: a Snakemake benchmark file has a column 's' and a row")
-        rows.append({"job": path.stem, "stage": path.stem.split("_", 1)[0],
+        rows.append({"job": path.stem, "stage": benchmark_stage(path.stem),
                      "wall_s": float(table["s"].iloc[0])})
     return pd.DataFrame(rows, columns=["job", "stage", "wall_s"])
 
@@ -565,11 +592,13 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
         per_stage = bench.groupby("stage", sort=False)["wall_s"].agg(["count", "sum"])
         rows = [{"stage": stage, "jobs": int(r["count"]), "wall": f"{r['sum']:.1f} s"}
                 for stage, r in per_stage.iterrows()]
-        rows.append({"stage": "all measuring jobs", "jobs": int(per_stage["count"].sum()),
+        rows.append({"stage": "all of them", "jobs": int(per_stage["count"].sum()),
                      "wall": f"{per_stage['sum'].sum():.1f} s"})
         out += ["## Run time", "",
-                "Wall time of the measuring jobs (Snakemake benchmark files)"
-                + (", to compare with the estimate printed before the run:" if estimate else ":"),
+                "Wall time of the measuring jobs (Snakemake benchmark files). They run one "
+                "at a time, each claiming every core."
+                + (" The estimate printed before the run covers the tune, evaluate and "
+                   "confirmation rows:" if estimate else ""),
                 "", _markdown_table(rows, [("stage", "stage"), ("jobs", "jobs"),
                                             ("wall", "wall time")]), ""]
     if estimate:
