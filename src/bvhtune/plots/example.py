@@ -139,6 +139,6 @@ def draw_example_trace(searches: pd.DataFrame, metrics: pd.DataFrame, scene: str
     ax.set_ylabel(label)
     ax.grid(alpha=0.3)
     ax.legend(fontsize="x-small", loc="upper right")
-    ax.set_title(f"Fig. 5: {scene}, camera {camera} (validation, split {split}), {values} "
+    ax.set_title(f"Fig. 5: {scene}, camera {camera} (validation, split {split})\n{values} "
                  f"values; shaded: {PREDICTOR_LABELS.get(shade, shade)}", fontsize="medium")
     return fig
