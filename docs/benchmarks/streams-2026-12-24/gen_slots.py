@@ -9,7 +9,7 @@ in slot arrays").
 import sys
 from pathlib import Path
 
-from gen_registers import STEP, ind, replace_chunk
+from gen_registers import FINISH, STEP, ind, replace_chunk
 
 OLD, K, OUT = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 step = (STEP.replace("stack_ref_X[", "sref[sb + ").replace("stack_t_X[", "stt[sb + ")
@@ -100,14 +100,7 @@ def _closest_chunk(bvh, alpha, origins, directions, tmin, tmax, start, stop, t_o
             best_u, best_v, best_at, far32 = s_bu[s], s_bv[s], s_ba[s], s_far[s]
             visits, tests = s_vis[s], s_tst[s]
 {ind(step.replace("tmin)", "tmin_)").replace("t > tmin ", "t > tmin_ "), 12)}
-            if done:
-                count[0] += visits
-                count[1] += tests
-                if best_prim == _NO_HIT:
-                    _write_hit(bvh, i, np.inf, _NO_HIT, 0.0, 0.0, -1, t_out, prim_out, uv_out, ng_out)
-                else:
-                    _write_hit(bvh, i, best_t, best_prim, best_u, best_v, best_at, t_out, prim_out, uv_out, ng_out)
-                live -= 1
+{ind(FINISH.replace("_X", ""), 12)}                live -= 1
 {ind(START, 16)}
             else:
                 if node >= 0:
