@@ -257,7 +257,12 @@ def test_summary_puts_our_numbers_beside_the_papers(workflow):
     assert "Kendall τ" in text
     drift = text.split("## Drift")[1].split("\n## ")[0]
     for scene in workflow.config["scenes"]:
-        assert f"| confirm_{scene} |" in drift and f"| tune-{scene}-0 |" in drift
+        assert f"| confirm_{scene} |" in drift and f"| tune_{scene}_0 |" in drift
+    # every drift row names its job as its benchmark file does (the run-time table's names)
+    drift_jobs = {line.split("|")[1].strip() for line in drift.splitlines()
+                  if line.startswith("| ") and not line.startswith("| job ")}
+    benchmarks = {path.stem for path in (workflow.results / "benchmarks").glob("*.tsv")}
+    assert drift_jobs and drift_jobs <= benchmarks, drift_jobs - benchmarks
     assert "## Run time" in text and "The estimate" in text
 
 

@@ -334,6 +334,22 @@ def test_every_measuring_job_s_benchmark_gets_its_stage(tmp_path):
         summary.read_benchmarks([tmp_path / "bad.tsv"])
 
 
+def test_run_time_names_only_the_rows_the_estimate_covers():
+    estimate = "# Estimated run time\n\nbaselines 1 min\n"
+    jobs = ["probe_car", "tune_car_0", "evaluate", "reduced_car"]
+    table = pd.DataFrame({"job": jobs, "stage": [summary.benchmark_stage(j) for j in jobs],
+                          "wall_s": [1.0, 2.0, 3.0, 4.0]})
+    text = "\n".join(summary.run_time_section(table, estimate))
+    # the confirmation is off: no confirmation row, so the sentence does not name one
+    assert "covers the tune and evaluate rows:" in text and "confirmation" not in text
+    assert "| all of them | 4 | 10.0 s |" in text and "### Estimated run time" in text
+    on = pd.concat([table, pd.DataFrame({"job": ["confirm_car"], "stage": ["confirmation"],
+                                         "wall_s": [5.0]})])
+    assert "covers the tune, evaluate and confirmation rows:" in \
+        "\n".join(summary.run_time_section(on, estimate))
+    assert "covers" not in "\n".join(summary.run_time_section(table, None))
+
+
 def test_summary_records_machine_and_versions():
     versions = summary.software_versions()
     for name in ("python", "embree", "numba", "numpy", "embreex", "scikit-learn"):

@@ -42,8 +42,8 @@ rule probe:
         "bvhtune tune --scene {input.scene} --cameras {input.cameras} --camera 0"
         " {params.objectives} --iterations {params.iterations} --seed {params.seed}"
         " {params.measurement} {params.remeasure} --out {params.out} --cache {params.cache}"
-        " --writer probe-{wildcards.scene} --drift {output.drift}"
-        " --drift-repeats {params.drift_repeats} > {log} 2>&1"
+        " --writer probe-{wildcards.scene} --job probe_{wildcards.scene}"
+        " --drift {output.drift} --drift-repeats {params.drift_repeats} > {log} 2>&1"
 
 
 rule runtime_estimate:
@@ -121,12 +121,13 @@ rule tune:
         measurement=scene_measurement_arguments,
         remeasure=remeasure_argument(),
         drift_repeats=CONFIRM["drift_repeats"],
+        job=lambda wildcards: tune_job(wildcards.scene, wildcards.chunk),
     shell:
         "bvhtune tune --scene {input.scene} --cameras {input.cameras}"
         " {params.cameras} {params.objectives} --iterations {params.iterations}"
         " --seed {params.seed} {params.measurement} {params.remeasure}"
         " --out {output.chunk} --cache {params.cache}"
-        " --writer tune-{wildcards.scene}-{wildcards.chunk}"
+        " --writer tune-{wildcards.scene}-{wildcards.chunk} --job {params.job}"
         " --drift {output.drift} --drift-repeats {params.drift_repeats} > {log} 2>&1"
 
 

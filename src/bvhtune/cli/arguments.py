@@ -129,20 +129,19 @@ _RBF_OPTIONS = {
 }
 
 
-def add_drift_arguments(p, job: str | None = None, job_option: bool = True) -> None:
+def add_drift_arguments(p, job: str | None = None) -> None:
     """``--drift``, ``--drift-repeats`` and ``--job`` of a timing job (issue 15); ``job``:
-    the default name (None: the job's ``--writer``); ``job_option=False`` leaves ``--job``
-    out (``tune`` names its drift rows by ``--writer``)."""
+    the default name (None: the job's ``--writer``).  The workflow passes every timing job's
+    own name (its benchmark file's), so the summary's drift and run-time tables agree."""
     p.add_argument("--drift", type=Path, default=None,
                    help="write the job's drift table here: the recommended configuration of "
                         "its first camera measured at its start and end, outside the cache "
                         "(bvhtune.tune.drift)")
     p.add_argument("--drift-repeats", type=positive_int, default=3,
                    help="repeats of each drift probe (default 3)")
-    if job_option:
-        p.add_argument("--job", default=job,
-                       help=f"the job's name in the drift table (default: "
-                            f"{job if job is not None else '--writer'})")
+    p.add_argument("--job", default=job,
+                   help=f"the job's name in the drift table (default: "
+                        f"{job if job is not None else '--writer'})")
 
 
 def drift_sessions(args, objectives, camera_index, cameras=None):

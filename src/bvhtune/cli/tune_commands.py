@@ -56,7 +56,7 @@ def register(subparsers) -> None:
     tune.add_argument("--remeasure-repeats", action="store_true",
                       help="render a new frame whenever a search repeats a configuration it "
                            "visited (as §5.2.1 does) instead of reusing its measurement")
-    arguments.add_drift_arguments(tune, job_option=False)
+    arguments.add_drift_arguments(tune)
     tune.add_argument("--json", action="store_true", help="print the results as JSON")
     tune.set_defaults(func=run_tune)
 

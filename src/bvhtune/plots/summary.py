@@ -47,6 +47,7 @@ __all__ = [
     "BENCHMARK_STAGES",
     "benchmark_stage",
     "read_benchmarks",
+    "run_time_section",
     "software_versions",
     "summary_markdown",
     "write_summary",
@@ -152,6 +153,11 @@ def benchmark_stage(job: str) -> str:
     return job.split("_", 1)[0]
 
 
+def _english_list(words: Sequence[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return words[0] if len(words) == 1 else f"{', '.join(words[:-1])} and {words[-1]}"
+
+
 def read_benchmarks(paths: Iterable[str | os.PathLike]) -> pd.DataFrame:
     """``job`` (file stem), ``stage`` (:func:`benchmark_stage`) and ``wall_s`` of Snakemake
     benchmark files (TSV, column ``s``)."""
@@ -167,6 +173,35 @@ def read_benchmarks(paths: Iterable[str | os.PathLike]) -> pd.DataFrame:
         rows.append({"job": path.stem, "stage": benchmark_stage(path.stem),
                      "wall_s": float(table["s"].iloc[0])})
     return pd.DataFrame(rows, columns=["job", "stage", "wall_s"])
+
+
+def run_time_section(bench: pd.DataFrame | None, estimate: str | None) -> list[str]:
+    """The summary's run time: the measuring jobs' wall time per stage (``bench``, from
+    :func:`read_benchmarks`), then the estimate printed before the run (its markdown)."""
+    out = []
+    if bench is not None and len(bench):
+        per_stage = bench.groupby("stage", sort=False)["wall_s"].agg(["count", "sum"])
+        rows = [{"stage": stage, "jobs": int(r["count"]), "wall": f"{r['sum']:.1f} s"}
+                for stage, r in per_stage.iterrows()]
+        rows.append({"stage": "all of them", "jobs": int(per_stage["count"].sum()),
+                     "wall": f"{per_stage['sum'].sum():.1f} s"})
+        # the estimate (bvhtune.plots.estimate) prices the baselines, the evaluation and,
+        # when it runs, the confirmation: name only the rows of this table it covers
+        covered = [stage for stage in ("tune", "evaluate", "confirmation")
+                   if stage in per_stage.index]
+        out += ["## Run time", "",
+                "Wall time of the measuring jobs (Snakemake benchmark files). They run one "
+                "at a time, each claiming every core."
+                + (f" The estimate printed before the run covers the {_english_list(covered)} "
+                   f"row{'s' if len(covered) > 1 else ''}:" if estimate and covered else ""),
+                "", _markdown_table(rows, [("stage", "stage"), ("jobs", "jobs"),
+                                            ("wall", "wall time")]), ""]
+    if estimate:
+        # the estimate's own heading becomes a sub-heading here
+        out += ["<details><summary>The estimate</summary>", "",
+                estimate.strip().replace("\n# ", "\n### ").replace("# ", "### ", 1), "",
+                "</details>", ""]
+    return out
 
 
 def _read_json(path: Path) -> dict:
@@ -587,25 +622,8 @@ def summary_markdown(*, metrics_dir: str | os.PathLike, evaluation: str | os.Pat
                                        ("meshes", "meshes"), ("lights", "lights"),
                                        ("extent", "extent")]), ""]
 
-    if benchmarks:
-        bench = read_benchmarks(benchmarks)
-        per_stage = bench.groupby("stage", sort=False)["wall_s"].agg(["count", "sum"])
-        rows = [{"stage": stage, "jobs": int(r["count"]), "wall": f"{r['sum']:.1f} s"}
-                for stage, r in per_stage.iterrows()]
-        rows.append({"stage": "all of them", "jobs": int(per_stage["count"].sum()),
-                     "wall": f"{per_stage['sum'].sum():.1f} s"})
-        out += ["## Run time", "",
-                "Wall time of the measuring jobs (Snakemake benchmark files). They run one "
-                "at a time, each claiming every core."
-                + (" The estimate printed before the run covers the tune, evaluate and "
-                   "confirmation rows:" if estimate else ""),
-                "", _markdown_table(rows, [("stage", "stage"), ("jobs", "jobs"),
-                                            ("wall", "wall time")]), ""]
-    if estimate:
-        text = Path(estimate).read_text().strip()
-        # the estimate's own heading becomes a sub-heading here
-        out += ["<details><summary>The estimate</summary>", "",
-                text.replace("\n# ", "\n### ").replace("# ", "### ", 1), "", "</details>", ""]
+    out += run_time_section(read_benchmarks(benchmarks) if benchmarks else None,
+                            Path(estimate).read_text() if estimate else None)
 
     out += ["## Machine", ""]
     memory = machine.get("memory_bytes")
