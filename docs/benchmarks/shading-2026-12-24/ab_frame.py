@@ -6,16 +6,19 @@ e.g. ``OLD.py`` from ``git show 7b26da6:src/bvhtune/render/integrator.py > /tmp/
 ``NEW.py`` the working tree's ``src/bvhtune/render/integrator.py``.  Each version is loaded
 twice (a1, a2 = OLD; b1, b2 = NEW), so the spread between identical copies is printed beside
 the difference.  Every scene's first camera, 128 x 128, 1 spp, 3 bounces, Table 1's
-recommended tree; 15 interleaved rounds in a rotated order, each frame timed right after
-another copy's frame (cold) and again at once (warm); thread CPU time at one thread, wall
-time otherwise.  Every copy must give the first copy's image and counters bit for bit
-(checked).  Printed: OLD a1's median time over each other copy's (> 1: faster than a1).
+recommended tree (or the configuration in the environment variable ``CFG``, JSON, e.g.
+``CFG='{"branchingFactor": 8, "maxLeafSize": 4}'``); 15 interleaved rounds (``ROUNDS``)
+in a rotated order, each frame timed right after another copy's frame (cold) and again at
+once (warm); thread CPU time at one thread, wall time otherwise.  Every copy must give the
+first copy's image and counters bit for bit (checked).  Printed: OLD a1's median time over
+each other copy's (> 1: faster than a1).
 """
 import os
 import sys
 import tempfile
 import time
 import importlib
+import json
 
 import numba
 import numpy as np
@@ -25,7 +28,7 @@ numba.set_num_threads(threads)
 sys.path.insert(0, os.path.dirname(__file__))
 from copies import make_copy  # noqa: E402
 
-from bvhtune.bvh.config import RECOMMENDED  # noqa: E402
+from bvhtune.bvh.config import RECOMMENDED, BuildConfig  # noqa: E402
 from bvhtune.render.preview import first_camera  # noqa: E402
 from bvhtune.render.session import RenderSession  # noqa: E402
 from bvhtune.scene.loader import load_scene  # noqa: E402
@@ -44,7 +47,8 @@ for name in ("sponza", "gallery", "vokselia_spawn", "conference", "fireplace_roo
              "car", "cornell_box"):
     scene = load_scene(f"scenes/{name}.yaml")
     s = RenderSession(scene, 128, 128, max_bounces=3, seed=0, threads=threads)
-    bvh, _ = s.build(RECOMMENDED)
+    bvh, _ = s.build(BuildConfig(**json.loads(os.environ["CFG"])) if "CFG" in os.environ
+                     else RECOMMENDED)
     cam = s._camera(first_camera(scene))
 
     def run(m):
@@ -59,7 +63,7 @@ for name in ("sponza", "gallery", "vokselia_spawn", "conference", "fireplace_roo
         assert np.array_equal(img, ref[0]) and np.array_equal(tc, ref[1]), (name, n)
     cold = {n: [] for n in names}
     warm = {n: [] for n in names}
-    for rep in range(15):
+    for rep in range(int(os.environ.get("ROUNDS", "15"))):
         for n in names[rep % 4:] + names[:rep % 4]:
             t = clock(); run(mods[n]); cold[n].append(clock() - t)
             t = clock(); run(mods[n]); warm[n].append(clock() - t)

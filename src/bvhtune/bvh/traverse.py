@@ -17,7 +17,12 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   signs, min/max, and one compare that yields the hit lanes as a bit mask;
 * the bit mask is walked with count-trailing-zeros, in Embree's order: one child hit, descend
   without touching the stack; two, push the far one and descend into the near one; more,
-  push them and sort only the new entries by distance, then continue with the nearest;
+  push them and sort only the new entries by distance, then continue with the nearest.  At
+  width 2 (Table 1's recommended BVH2) the same order is taken by selects instead of
+  branches: whether one child is hit or both is close to a coin toss, and its mispredicted
+  branch was the largest single cost of a BVH2 step (frames 1.17-1.33x faster, bench-trace's
+  incoherent rays 1.5-1.6x with the prefetch below; the same at width 4 and 8 measured
+  slower, docs/benchmarks/branchless-2026-12-24/);
 * node records are 64-byte aligned, bounds and child references together
   (:mod:`bvhtune.bvh.flat`); a leaf's reference in the record (row ``CODE_ROW``) holds its
   first block (or prim_ref entry) and its triangle count, so that entering a leaf reads no
@@ -34,9 +39,11 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   front of it, as a conservative filter with a rigorous error bound (hits bitwise the same),
   measured no faster: the leaves are bound by memory latency, not arithmetic (docs/bvh.md,
   docs/benchmarks/float32-filter-2026-12-20.patch);
-* in closest-hit traversal, a leaf child the box test finds has its first block prefetched
-  (``_prefetch_block``) before the traversal gets to it (+2-6% on the bunny's BVH4/BVH8
-  trees, about +1% on BVH2; in any-hit traversal it measured no faster and is not used);
+* in closest-hit traversal, every child the box test finds is prefetched
+  (``_prefetch_child``) before the traversal gets to it: a leaf's first block, or an inner
+  node's record and the lines after it, the address chosen by a select (a leaf block alone
+  gave +2-6% on the bunny's BVH4/BVH8 trees and +1% on BVH2; inner records too, +3-7% more
+  at BVH4/BVH8; in any-hit traversal it measured no faster in frames and is not used);
 * ``trace_closest`` computes the geometric normal from the hit's leaf block (the same
   float32 vertices, so the same normal), which the test has just read, instead of gathering
   the triangle's indices and vertices (two dependent cache misses per hit ray: +6–21%);
@@ -168,6 +175,22 @@ def _node_width(record):
 
 
 @intrinsic
+def _width(typingctx, nodes):
+    """The node width W of the records ``nodes`` points to, as a compile-time constant (so
+    that ``if _width(nodes) == 2:`` costs nothing: LLVM folds it and drops the other path)."""
+    if not (isinstance(nodes, types.CPointer) and isinstance(nodes.dtype, types.Record)):
+        return None
+    width = _node_width(nodes.dtype)
+    if width is None:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return ir.Constant(ir.IntType(64), width)
+
+    return types.int64(nodes), codegen
+
+
+@intrinsic
 def _child(typingctx, nodes, node, lane):
     """Kernel reference ``lane`` of node record ``node`` (int32, row CODE_ROW)."""
     if not (isinstance(nodes, types.CPointer) and isinstance(nodes.dtype, types.Record)
@@ -191,38 +214,54 @@ def _child(typingctx, nodes, node, lane):
 
 
 @intrinsic
-def _prefetch_block(typingctx, blocks, code):
-    """Prefetch the three cache lines of a leaf's first Triangle4 block (``code`` < 0, a
-    kernel reference as in ``_child``).
+def _prefetch_child(typingctx, nodes, blocks, code):
+    """Prefetch what child reference ``code`` (as in ``_child``) points to: a leaf's first
+    Triangle4 block (three cache lines), or an inner node's record and what follows it.
 
-    Issued when a node's box test finds the leaf, so that the block's lines, mostly a miss
-    to L3 or memory, are on their way while the traversal gets to it (at once, or after the
-    near subtree when the leaf was pushed).  A prefetch never faults and changes no result.
-    Measured in closest-hit traversal: +2-6% on the bunny's BVH8 and BVH4 trees, about +1% on
-    its BVH2 tree; in any-hit traversal no faster, so not used there (docs/bvh.md).
+    Issued for every child the box test finds (the one descended into and the pushed
+    ones), so that its lines, often a miss to L3 or memory, are on their way while the
+    traversal gets to it.  The address is chosen by a select, not a branch: whether a
+    child is a leaf is as hard to predict as which children are hit.  At least three
+    lines are fetched either way; for a BVH2 record (one line) that takes in the next two
+    records, in depth-first order the child's own first descendants, which measured
+    faster than the record alone (docs/bvh.md).  A prefetch never faults and changes no
+    result.
     """
-    if not (isinstance(blocks, types.CPointer) and isinstance(code, types.Integer)):
+    if not (isinstance(nodes, types.CPointer) and isinstance(blocks, types.CPointer)
+            and isinstance(code, types.Integer)):
+        return None
+    width = _node_width(nodes.dtype)
+    if width is None:
         return None
 
     def codegen(context, builder, signature, args):
         i8p = ir.IntType(8).as_pointer()
         i32, i64 = ir.IntType(32), ir.IntType(64)
-        ref = context.cast(builder, args[1], signature.args[1], types.int64)
+        ref = context.cast(builder, args[2], signature.args[2], types.int64)
         first = builder.ashr(builder.sub(ir.Constant(i64, -1), ref),
                              ir.Constant(i64, LEAF_COUNT_BITS))
-        at = builder.mul(first, ir.Constant(i64, BLOCK_ROWS * BLOCK_LANES * 4))
-        data = builder.bitcast(args[0], i8p)
+        block_at = builder.gep(builder.bitcast(args[1], i8p),
+                               [builder.mul(first, ir.Constant(i64, BLOCK_ROWS * BLOCK_LANES * 4))])
+        record_at = builder.gep(builder.bitcast(args[0], i8p),
+                                [builder.mul(ref, ir.Constant(i64, NODE_ROWS * width * 4))])
+        is_leaf = builder.icmp_signed("<", ref, ir.Constant(i64, 0))
+        data = builder.select(is_leaf, block_at, record_at)
         prefetch = cgutils.get_or_insert_function(
             builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
             "llvm.prefetch.p0")
-        for line in range(BLOCK_ROWS * BLOCK_LANES * 4 // 64):
-            address = builder.gep(data, [builder.add(at, ir.Constant(i64, 64 * line))])
+        block_lines = BLOCK_ROWS * BLOCK_LANES * 4 // 64
+        for line in range(max(block_lines, NODE_ROWS * width * 4 // 64)):
+            offset = ir.Constant(i64, 64 * line)
+            if line < block_lines:
+                address = builder.gep(data, [offset])
+            else:  # the rest of a wide record (a leaf's block is complete: repeat its first)
+                address = builder.select(is_leaf, data, builder.gep(record_at, [offset]))
             # read, keep in all cache levels, data cache
             builder.call(prefetch, [address, ir.Constant(i32, 0), ir.Constant(i32, 3),
                                     ir.Constant(i32, 1)])
         return context.get_dummy_value()
 
-    return types.none(blocks, code), codegen
+    return types.none(nodes, blocks, code), codegen
 
 
 @intrinsic
@@ -708,13 +747,34 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
         visits += 1
         if node >= 0:
             mask = _box_hits(nodes, node, rows, ray, near32, far32, dist_p)
+            if _width(nodes) == 2 and mask != 0:
+                # BVH2 (Table 1's recommended width): the same order as below, chosen by
+                # selects instead of branches; whether one child is hit or both is a
+                # coin toss for the branch predictor (frames 14-29% faster, docs/bvh.md)
+                child0 = _child(nodes, node, 0)
+                child1 = _child(nodes, node, 1)
+                d0 = dist[0]
+                d1 = dist[1]
+                both = mask == 3
+                second = (mask == 2) | (both & (d1 < d0))  # lane 1 is the nearer hit
+                near = child1 if second else child0
+                far = child0 if second else child1
+                # write the far child always, keep it only when both are hit
+                stack_ref[top] = far
+                stack_t[top] = d0 if second else d1
+                top += np.int64(both)
+                if not compact:
+                    _prefetch_child(nodes, blocks, near)
+                    _prefetch_child(nodes, blocks, far)
+                node = near
+                continue
             if mask != 0:
                 # one child hit: descend without touching the stack
                 lane0 = _cttz(mask)
                 mask &= mask - 1
                 child0 = _child(nodes, node, lane0)
-                if child0 < 0 and not compact:
-                    _prefetch_block(blocks, child0)
+                if not compact:
+                    _prefetch_child(nodes, blocks, child0)
                 if mask == 0:
                     node = child0
                     continue
@@ -722,8 +782,8 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 lane1 = _cttz(mask)
                 mask &= mask - 1
                 child1 = _child(nodes, node, lane1)
-                if child1 < 0 and not compact:
-                    _prefetch_block(blocks, child1)
+                if not compact:
+                    _prefetch_child(nodes, blocks, child1)
                 d0 = dist[lane0]
                 d1 = dist[lane1]
                 if mask == 0:
@@ -845,6 +905,14 @@ def _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
         visits += 1
         if node >= 0:
             mask = _box_hits(nodes, node, rows, ray, near32, far32, dist_p)
+            if _width(nodes) == 2 and mask != 0:
+                # BVH2: the order below (the lower hit lane first) by selects, as in
+                # _closest_hit
+                child1 = _child(nodes, node, 1)
+                stack_ref[top] = child1
+                top += np.int64(mask == 3)
+                node = _child(nodes, node, 0) if mask & 1 else child1
+                continue
             if mask != 0:
                 lane0 = _cttz(mask)
                 mask &= mask - 1
