@@ -9,10 +9,10 @@ import trimesh
 
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import BuildConfig
-from bvhtune.bvh.traverse import trace_any, trace_closest
+from bvhtune.bvh.traverse import ray_closest_hit, trace_any, trace_closest
 
 from bvh_meshes import embree_reference, load, random_rays
-from naive import brute_force_closest
+from naive import brute_force_closest, closest_hit_steps
 
 COMBINATIONS = [
     BuildConfig(quality=q, branchingFactor=b, compact=c, robust=r,
@@ -150,6 +150,26 @@ def test_counters_are_deterministic_and_thread_independent():
     assert a["node_visits"] == b["node_visits"] > len(origins)
     assert a["triangle_tests"] == b["triangle_tests"] > 0
     np.testing.assert_array_equal(a["prim"], b["prim"])
+
+
+@pytest.mark.parametrize("config", [
+    BuildConfig(),                                          # Table 1's BVH2: the select path
+    BuildConfig(branchingFactor=4, maxLeafSize=4),
+    BuildConfig(branchingFactor=8, maxLeafSize=4, quality=3),  # spatial splits: shared prims
+    BuildConfig(branchingFactor=8, quality=1, static=True),
+], ids=["bvh2", "bvh4-leaf4", "bvh8-splits", "bvh8-morton-static"])
+def test_each_ray_takes_the_documented_steps(config):
+    """The node visits and triangle tests of every ray equal a step-by-step Python walk of
+    the same tree in the documented order (tests/naive.py): the counters are the
+    deterministic cost measure, so the order of the BVH2 selects, the push order and the
+    culling against the closest hit are checked, not only the hits."""
+    vertices, triangles = load("bunny.obj")
+    origins, directions = random_rays(vertices, 120, seed=11)
+    bvh = build_bvh(vertices, triangles, config)
+    for o, d in zip(origins, directions):
+        counters = np.zeros(2, np.int64)
+        t, prim, _, _ = ray_closest_hit(bvh, *o, *d, 0.0, np.inf, counters)
+        assert (t, prim, *counters) == closest_hit_steps(bvh, o, d), (o, d)
 
 
 def test_wrapper_validates_rays():
