@@ -19,10 +19,10 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   without touching the stack; two, push the far one and descend into the near one; more,
   push them and sort only the new entries by distance, then continue with the nearest.  At
   width 2 (Table 1's recommended BVH2) the same order is taken by selects instead of
-  branches: whether one child is hit or both is close to a coin toss, and its mispredicted
-  branch was the largest single cost of a BVH2 step (frames 1.17-1.33x faster, bench-trace's
-  incoherent rays 1.5-1.6x with the prefetch below; the same at width 4 and 8 measured
-  slower, docs/benchmarks/branchless-2026-12-24/);
+  branches: whether one child is hit or both is close to a coin toss, so that branch was
+  often mispredicted (without it frames run 1.17-1.34x faster, bench-trace's incoherent
+  rays 1.5-1.6x with the prefetch below; the same at width 4 and 8 measured slower,
+  docs/benchmarks/branchless-2026-12-24/);
 * node records are 64-byte aligned, bounds and child references together
   (:mod:`bvhtune.bvh.flat`); a leaf's reference in the record (row ``CODE_ROW``) holds its
   first block (or prim_ref entry) and its triangle count, so that entering a leaf reads no
@@ -750,7 +750,7 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
             if _width(nodes) == 2 and mask != 0:
                 # BVH2 (Table 1's recommended width): the same order as below, chosen by
                 # selects instead of branches; whether one child is hit or both is a
-                # coin toss for the branch predictor (frames 14-29% faster, docs/bvh.md)
+                # coin toss for the branch predictor (frames 1.17-1.34x faster, docs/bvh.md)
                 child0 = _child(nodes, node, 0)
                 child1 = _child(nodes, node, 1)
                 d0 = dist[0]
