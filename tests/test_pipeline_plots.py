@@ -87,6 +87,38 @@ def test_fig4_draws_one_box_per_scene_and_objective_with_the_median():
     assert medians == {"render_time": [1.2, 1.1], "total_time": [1.0, 2.5]}
 
 
+def _legend_clear_of_the_plot(fig):
+    """The figure's legend lies inside the figure and nowhere over the axes, whose boxes
+    may fill any corner."""
+    fig.canvas.draw()
+    legend = fig.legends[0].get_window_extent()
+    plot = fig.axes[0].get_window_extent()
+    assert not legend.overlaps(plot), (legend, plot)
+    assert fig.bbox.x0 <= legend.x0 and legend.x1 <= fig.bbox.x1 and \
+        fig.bbox.y0 <= legend.y0 and legend.y1 <= fig.bbox.y1, (legend, fig.bbox)
+    return legend
+
+
+def test_box_plot_legends_leave_the_boxes_clear():
+    from bvhtune.plots import roofline
+
+    # the last scenes' total-time whiskers reach the top right, as buddha's and car's did
+    spread = np.exp(np.linspace(-0.3, 0.3, 20))
+    rows = []
+    for k, scene in enumerate("abcdefg"):
+        for objective, centre in (("render_time", 1.1), ("total_time", 3.3 + 3.0 * (k > 4))):
+            for camera in range(20):
+                rows.append({"scene": scene, "camera": camera, "objective": objective,
+                             "speedup": centre * spread[camera]})
+    fig = converged.draw_converged_speedups(pd.DataFrame(rows))
+    texts = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert texts == ["minimising render time", "minimising total time (build + render)"]
+    _legend_clear_of_the_plot(fig)
+    metrics = _predictor_metrics()
+    _legend_clear_of_the_plot(speedup.draw_speedup_over_search(metrics, "render_time"))
+    _legend_clear_of_the_plot(roofline.draw_roofline_fraction(metrics, "render_time"))
+
+
 def test_fig2_marks_each_search_s_unbuildable_iterations_apart():
     from bvhtune.plots.traces import draw_tuning_traces
     rows = []
@@ -181,7 +213,7 @@ def test_fig5_names_the_validation_cameras_when_the_camera_is_not_one():
 def test_fig6_legend_gives_the_geometric_mean():
     metrics = _predictor_metrics()
     fig = speedup.draw_speedup_over_search(metrics, "render_time", scenes=["sponza", "car"])
-    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
     for predictor in ("nearest", "rbf"):
         values = metrics.loc[metrics["predictor"] == predictor, "speedup_over_search"]
         geo = float(np.exp(np.log(values).mean()))
@@ -196,10 +228,10 @@ def test_figs_6_7_8_draw_the_bounded_step_beside_the_two_predictors():
     bounded["speedup_over_search"] *= 0.9
     metrics = pd.concat([metrics, bounded], ignore_index=True)
     fig = speedup.draw_speedup_over_search(metrics, "render_time", scenes=["sponza", "car"])
-    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert len(labels) == 3 and any("bounded step" in label for label in labels)
     fig = roofline.draw_roofline_fraction(metrics, "render_time", ["sponza", "car"])
-    assert len(fig.axes[0].get_legend().get_texts()) == 3
+    assert len(fig.legends[0].get_texts()) == 3
     break_even.draw_break_even(metrics, "render_time", bins=10)
 
 

@@ -15,8 +15,8 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from bvhtune.plots.style import OBJECTIVE_COLOURS, OBJECTIVE_LABELS, new_figure, \
-    require_rows, scene_order
+from bvhtune.plots.style import OBJECTIVE_COLOURS, OBJECTIVE_LABELS, legend_below, \
+    new_figure, require_rows, scene_order
 
 __all__ = ["CONVERGED_COLUMNS", "draw_converged_speedups", "grouped_boxes"]
 
@@ -97,7 +97,7 @@ def draw_converged_speedups(speedups: pd.DataFrame, scenes: Sequence[str] | None
         raise ValueError(f"the converged speedups hold neither of the objectives {_OBJECTIVES}")
     series = {o: [speedups.loc[(speedups["scene"] == s) & (speedups["objective"] == o),
                                "speedup"].to_numpy() for s in order] for o in objectives}
-    fig, (ax,) = new_figure(height=3.8)
+    fig, (ax,) = new_figure(height=4.3)
     fig.boxes = grouped_boxes(ax, order, series, OBJECTIVE_COLOURS,
                               {o: f"minimising {OBJECTIVE_LABELS[o]}" for o in objectives})
     if intervals is not None and len(intervals):
@@ -105,6 +105,6 @@ def draw_converged_speedups(speedups: pd.DataFrame, scenes: Sequence[str] | None
     ax.axhline(1.0, color="grey", lw=0.8, ls="--")
     ax.set_ylabel("Speedup over recommended")
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize="small", loc="upper right")
+    legend_below(ax, ncols=2)
     ax.set_title("Fig. 4: converged configuration vs. recommended (§5.1)", fontsize="medium")
     return fig

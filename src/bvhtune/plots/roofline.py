@@ -38,7 +38,7 @@ def draw_roofline_fraction(metrics: pd.DataFrame, objective: str,
 
     order, series, means = predictor_series(metrics, objective, "roofline_fraction", scenes)
     rows = metrics[metrics["objective"] == objective]
-    fig, (ax,) = new_figure(height=3.8)
+    fig, (ax,) = new_figure(height=4.3)
     grouped_boxes(ax, order, series, PREDICTOR_COLOURS,
                   {p: f"{PREDICTOR_LABELS.get(p, p)}, geo-mean {means[p]:.3f}"
                       f"{legend_interval(intervals, objective, p, 'geomean_roofline_fraction')}"
@@ -57,7 +57,7 @@ def draw_roofline_fraction(metrics: pd.DataFrame, objective: str,
             x = i - 0.4 + width * (j + 0.5) + 0.7 * width * offsets
             ax.scatter(x, part["roofline_fraction"], s=6, color="black", alpha=0.5, lw=0,
                        zorder=3)
-    finish_predictor_axes(ax, "Fraction of the roofline (t_roof / t_pred)", "lower right",
+    finish_predictor_axes(ax, "Fraction of the roofline (t_roof / t_pred)",
                           f"{FIGURE_NUMBERS.get(objective, '')}: predictors vs. roofline, "
                           f"minimising {OBJECTIVE_LABELS[objective]}")
     return fig

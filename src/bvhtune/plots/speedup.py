@@ -20,7 +20,7 @@ import pandas as pd
 from bvhtune.evaluate.metrics import geometric_mean
 from bvhtune.plots.converged import grouped_boxes
 from bvhtune.plots.style import OBJECTIVE_LABELS, PREDICTOR_COLOURS, PREDICTOR_LABELS, \
-    new_figure, require_rows, scene_order
+    legend_below, new_figure, require_rows, scene_order
 
 __all__ = ["METRIC_COLUMNS", "FIGURE_NUMBERS", "draw_speedup_over_search", "finish_predictor_axes",
            "predictor_series"]
@@ -57,22 +57,22 @@ def draw_speedup_over_search(metrics: pd.DataFrame, objective: str,
     from bvhtune.plots.intervals import legend_interval
 
     order, series, means = predictor_series(metrics, objective, "speedup_over_search", scenes)
-    fig, (ax,) = new_figure(height=3.8)
+    fig, (ax,) = new_figure(height=4.3)
     grouped_boxes(ax, order, series, PREDICTOR_COLOURS,
                   {p: f"{PREDICTOR_LABELS.get(p, p)}, geo-mean {means[p]:.3f}"
                       f"{legend_interval(intervals, objective, p, 'geomean_speedup_over_search')}"
                    for p in series})
-    finish_predictor_axes(ax, "Speedup over the search", "upper right",
+    finish_predictor_axes(ax, "Speedup over the search",
                           f"{FIGURE_NUMBERS.get(objective, '')}: predictors vs. search, "
                           f"minimising {OBJECTIVE_LABELS[objective]}")
     return fig
 
 
-def finish_predictor_axes(ax, ylabel: str, legend_loc: str, title: str) -> None:
-    """The parity line at 1 (as fast as the reference), labels, grid and legend of the
-    predictor figures (Fig. 6, 7, 9, 10)."""
+def finish_predictor_axes(ax, ylabel: str, title: str) -> None:
+    """The parity line at 1 (as fast as the reference), labels, grid and legend (under the
+    plot) of the predictor figures (Fig. 6, 7, 9, 10)."""
     ax.axhline(1.0, color="grey", lw=0.8, ls="--")
     ax.set_ylabel(ylabel)
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize="small", loc=legend_loc)
+    legend_below(ax)
     ax.set_title(title, fontsize="medium")
