@@ -88,12 +88,12 @@ def test_fig4_draws_one_box_per_scene_and_objective_with_the_median():
 
 
 def _legend_clear_of_the_plot(fig):
-    """The figure's legend lies inside the figure and nowhere over the axes, whose boxes
+    """The figure's legend lies inside the figure and nowhere over its axes, whose data
     may fill any corner."""
     fig.canvas.draw()
     legend = fig.legends[0].get_window_extent()
-    plot = fig.axes[0].get_window_extent()
-    assert not legend.overlaps(plot), (legend, plot)
+    for ax in fig.axes:
+        assert not legend.overlaps(ax.get_window_extent()), (legend, ax)
     assert fig.bbox.x0 <= legend.x0 and legend.x1 <= fig.bbox.x1 and \
         fig.bbox.y0 <= legend.y0 and legend.y1 <= fig.bbox.y1, (legend, fig.bbox)
     return legend
@@ -117,6 +117,7 @@ def test_box_plot_legends_leave_the_boxes_clear():
     metrics = _predictor_metrics()
     _legend_clear_of_the_plot(speedup.draw_speedup_over_search(metrics, "render_time"))
     _legend_clear_of_the_plot(roofline.draw_roofline_fraction(metrics, "render_time"))
+    _legend_clear_of_the_plot(break_even.draw_break_even(metrics, "render_time", bins=10))
 
 
 def test_fig2_marks_each_search_s_unbuildable_iterations_apart():
@@ -134,6 +135,7 @@ def test_fig2_marks_each_search_s_unbuildable_iterations_apart():
         # iteration 1 failed in both searches: two marks, at two heights, both visible
         assert sorted(tuple(line.get_xdata()) for line in marks) == [(1,), (1, 3)]
         assert len({float(line.get_ydata()[0]) for line in marks}) == 2
+    _legend_clear_of_the_plot(fig)
 
 
 def test_fig5_lines_are_the_predictions_and_the_roofline():
@@ -249,7 +251,7 @@ def test_fig8_plots_only_break_even_points_and_states_the_excluded():
     ax = fig.axes[0]
     heights = sum(p.get_height() for p in ax.patches)
     assert heights == 6  # the six break_even points, nothing excluded is drawn
-    legend = " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    legend = " ".join(t.get_text() for t in fig.legends[0].get_texts())
     assert "0 negative (predictor better), 1 beyond 10000" in legend  # nearest
     assert "1 negative (predictor better), 0 beyond 10000" in legend  # rbf
 

@@ -24,7 +24,7 @@ import pandas as pd
 
 from bvhtune.evaluate.metrics import BREAK_EVEN_LIMIT
 from bvhtune.plots.style import OBJECTIVE_LABELS, PREDICTOR_COLOURS, PREDICTOR_LABELS, \
-    new_figure, require_rows
+    legend_below, new_figure, require_rows
 
 __all__ = ["METRIC_COLUMNS", "break_even_counts", "draw_break_even"]
 
@@ -78,7 +78,7 @@ def draw_break_even(metrics: pd.DataFrame, objective: str = "render_time", bins:
         data = [np.clip(d, bottom, top) for d in data]
     else:
         edges = np.linspace(0.0, top, bins + 1)
-    fig, (ax,) = new_figure(height=3.6)
+    fig, (ax,) = new_figure(height=4.3)
     labels = []
     for p in predictors:
         c = counts.loc[p]
@@ -101,7 +101,7 @@ def draw_break_even(metrics: pd.DataFrame, objective: str = "render_time", bins:
                   + (", log scale" if log_scale else ""))
     ax.set_ylabel("Predictions")
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize="x-small", loc="upper right")
+    legend_below(ax, fontsize="x-small")
     ax.set_title(f"Fig. 8: break-even points, minimising {OBJECTIVE_LABELS[objective]} "
                  f"(§5.2.2)", fontsize="medium")
     return fig

@@ -83,12 +83,12 @@ def new_figure(width: float = COLUMN_WIDTH, height: float = 3.6, ncols: int = 1,
     return fig, list(axes[0])
 
 
-def legend_below(ax, ncols: int = 1):
-    """The axes' legend under the plot, outside it (constrained layout makes the room): box
-    plots can fill any corner of their axes, so a legend inside may hide a box."""
+def legend_below(ax, ncols: int = 1, fontsize: str = "small"):
+    """The axes' legend under the plot, outside it (constrained layout makes the room): the
+    data of a run can fill any corner of its axes, so a legend inside may hide some."""
     handles, labels = ax.get_legend_handles_labels()
     return ax.figure.legend(handles, labels, loc="outside lower center", ncols=ncols,
-                            fontsize="small", frameon=False)
+                            fontsize=fontsize, frameon=False)
 
 
 def value_scale(objective: str) -> tuple[float, str]:

@@ -24,6 +24,7 @@ from bvhtune.plots.style import (
     OBJECTIVE_COLOURS,
     OBJECTIVE_LABELS,
     RECOMMENDED_COLOUR,
+    legend_below,
     new_figure,
     require_rows,
 )
@@ -77,7 +78,7 @@ def draw_tuning_traces(traces: pd.DataFrame, recommended: pd.DataFrame, scene: s
     rec = rec.sort_values("objective")
     rec_times = measured_times(rec.head(1)).iloc[0]
 
-    fig, axes = new_figure(width=9.0, height=3.4, ncols=2)
+    fig, axes = new_figure(width=9.0, height=3.9, ncols=2)
     for ax, (panel, label) in zip(axes, _PANELS):
         # both searches start from the same simplex, so their first iterations coincide:
         # the render-time search is drawn wider, underneath
@@ -103,6 +104,6 @@ def draw_tuning_traces(traces: pd.DataFrame, recommended: pd.DataFrame, scene: s
     axes[0].set_title("Render time", fontsize="medium")
     axes[1].set_title("Total time", fontsize="medium")
     axes[1].plot([], [], ls="none", marker="x", color="grey", label="configuration not buildable")
-    axes[1].legend(fontsize="small", loc="upper right")
+    legend_below(axes[1], ncols=2)
     fig.suptitle(f"Fig. 2: tuning traces, {scene}, camera {camera}", fontsize="medium")
     return fig
