@@ -152,8 +152,9 @@ def test_fig5_lines_are_the_predictions_and_the_roofline():
     # the infeasible iteration is drawn at the recommended configuration's value
     recommended = 1e3 * rows["recommended_value"].iloc[0]
     assert np.allclose(search.get_ydata(), [12.0, 15.0, recommended, 10.0])
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "time saved by not searching" in labels and "missed potential gain" in labels
+    _legend_clear_of_the_plot(fig)
 
 
 def _confirmed(metrics: pd.DataFrame, scale: float = 1.5) -> pd.DataFrame:

@@ -41,6 +41,7 @@ from bvhtune.plots.style import (
     ROOFLINE_COLOUR,
     SAVED_COLOUR,
     SEARCH_COLOUR,
+    legend_below,
     new_figure,
     require_rows,
     value_scale,
@@ -117,7 +118,7 @@ def draw_example_trace(searches: pd.DataFrame, metrics: pd.DataFrame, scene: str
     y_roof = scale * float(first["roofline_value"])
     y_pred = scale * float(by_predictor[shade]["predicted_value"])
 
-    fig, (ax,) = new_figure(height=3.6)
+    fig, (ax,) = new_figure(height=4.7)
     ax.fill_between(iterations, y_pred, y_search, where=y_search > y_pred, interpolate=True,
                     color=SAVED_COLOUR, alpha=0.8, lw=0, label="time saved by not searching")
     if y_pred > y_roof:
@@ -138,7 +139,7 @@ def draw_example_trace(searches: pd.DataFrame, metrics: pd.DataFrame, scene: str
     ax.set_xlabel("Iteration")
     ax.set_ylabel(label)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="x-small", loc="upper right")
+    legend_below(ax, fontsize="x-small")
     ax.set_title(f"Fig. 5: {scene}, camera {camera} (validation, split {split})\n{values} "
                  f"values; shaded: {PREDICTOR_LABELS.get(shade, shade)}", fontsize="medium")
     return fig
