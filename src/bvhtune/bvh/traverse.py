@@ -39,11 +39,12 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
   front of it, as a conservative filter with a rigorous error bound (hits bitwise the same),
   measured no faster: the leaves are bound by memory latency, not arithmetic (docs/bvh.md,
   docs/benchmarks/float32-filter-2026-12-20.patch);
-* in closest-hit traversal, every child the box test finds is prefetched
-  (``_prefetch_child``) before the traversal gets to it: a leaf's first block, or an inner
-  node's record and the lines after it, the address chosen by a select (a leaf block alone
-  gave +2-6% on the bunny's BVH4/BVH8 trees and +1% on BVH2; inner records too, +3-7% more
-  at BVH4/BVH8; in any-hit traversal it measured no faster in frames and is not used);
+* in closest-hit traversal, the children the box test finds are prefetched
+  (``_prefetch_child``; the first two in lane order, the rest measured no faster) before the
+  traversal gets to them: a leaf's first block, or an inner node's record and the lines
+  after it, the address chosen by a select (a leaf block alone gave +2-6% on the bunny's
+  BVH4/BVH8 trees and +1% on BVH2; inner records too, +3-7% more at BVH4/BVH8; in any-hit
+  traversal it measured no faster in frames and is not used);
 * ``trace_closest`` computes the geometric normal from the hit's leaf block (the same
   float32 vertices, so the same normal), which the test has just read, instead of gathering
   the triangle's indices and vertices (two dependent cache misses per hit ray: +6–21%);
@@ -218,9 +219,10 @@ def _prefetch_child(typingctx, nodes, blocks, code):
     """Prefetch what child reference ``code`` (as in ``_child``) points to: a leaf's first
     Triangle4 block (three cache lines), or an inner node's record and what follows it.
 
-    Issued for every child the box test finds (the one descended into and the pushed
-    ones), so that its lines, often a miss to L3 or memory, are on their way while the
-    traversal gets to it.  The address is chosen by a select, not a branch: whether a
+    Issued for the first two children the box test finds (at width 2 for both children,
+    branch-free; prefetching the further ones a sort pushes measured no faster), so that
+    its lines, often a miss to L3 or memory, are on their way while the traversal gets to
+    it.  The address is chosen by a select, not a branch: whether a
     child is a leaf is as hard to predict as which children are hit.  At least three
     lines are fetched either way; for a BVH2 record (one line) that takes in the next two
     records, in depth-first order the child's own first descendants, which measured
@@ -764,6 +766,7 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
                 stack_t[top] = d0 if second else d1
                 top += np.int64(both)
                 if not compact:
+                    # both children, a missed one too: cheaper than a branch on it
                     _prefetch_child(nodes, blocks, near)
                     _prefetch_child(nodes, blocks, far)
                 node = near
