@@ -22,7 +22,7 @@ import pandas as pd
 
 from bvhtune.bvh.config import PARAMETER_NAMES
 from bvhtune.plots.style import COLUMN_WIDTH, OBJECTIVE_COLOURS, OBJECTIVE_LABELS, \
-    new_figure, require_rows, scene_order
+    new_figure, panel_grid, require_rows, scene_order
 
 __all__ = ["draw_importance_path", "draw_interactions", "draw_morris_heatmap"]
 
@@ -104,15 +104,12 @@ def draw_importance_path(table: pd.DataFrame, objective: str, value: str = "ST",
         labels = None
     require_rows(rows, f"positions along the path, objective {objective!r}")
     order = scene_order(rows["scene"], scenes)
-    ncols = min(4, len(order))
-    nrows = -(-len(order) // ncols)
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(nrows, ncols, figsize=(COLUMN_WIDTH * 1.4, 2.6 * nrows + 0.8),
-                             sharey=True, squeeze=False, layout="constrained")
+    fig, axes = panel_grid(len(order), 4, COLUMN_WIDTH * 1.4, 2.6, 0.8, sharey=True)
     colours = plt.get_cmap("tab20")(np.linspace(0, 1, len(PARAMETER_NAMES), endpoint=False))
     fig.ranks = {}
-    for ax, scene in zip(axes.flat, order):
+    for ax, scene in zip(axes, order):
         g = rows[rows["scene"] == scene]
         ranks = g.assign(_rank=g.groupby("_x")[value].rank(ascending=False, method="first"))
         fig.ranks[scene] = ranks
@@ -125,11 +122,9 @@ def draw_importance_path(table: pd.DataFrame, objective: str, value: str = "ST",
                       fontsize="small")
         ax.set_title(scene, fontsize="small")
         ax.grid(alpha=0.3)
-    for ax in axes.flat[len(order):]:
-        ax.set_visible(False)
-    axes[0, 0].set_ylim(len(PARAMETER_NAMES) + 0.5, 0.5)
-    axes[0, 0].set_ylabel("rank (1 = most important)")
-    handles, names = axes.flat[0].get_legend_handles_labels()
+    axes[0].set_ylim(len(PARAMETER_NAMES) + 0.5, 0.5)
+    axes[0].set_ylabel("rank (1 = most important)")
+    handles, names = axes[0].get_legend_handles_labels()
     fig.legend(handles, names, loc="outside lower center", ncols=6, fontsize="x-small")
     fig.suptitle(f"Importance ranking along the camera path ({value}), "
                  f"{OBJECTIVE_LABELS[objective]}", fontsize="medium")
@@ -146,16 +141,11 @@ def draw_interactions(pairs: pd.DataFrame, objective: str, top: int = 5,
                         f"Sobol pairs at position {position!r}")
     order = scene_order(rows["scene"], scenes)
     # a grid of at most three panels per row: the pair names take half a panel's width
-    ncols = min(3, len(order))
-    nrows = -(-len(order) // ncols)
-    import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
-    fig, grid = plt.subplots(nrows, ncols, figsize=(max(COLUMN_WIDTH, 3.8 * ncols),
-                                                    (0.32 * top + 1.0) * nrows + 0.5),
-                             squeeze=False, layout="constrained")
-    axes = list(grid.flat)
-    for ax in axes[len(order):]:
-        ax.set_visible(False)
+    ncols = min(3, len(order))
+    fig, axes = panel_grid(len(order), ncols, max(COLUMN_WIDTH, 3.8 * ncols),
+                           0.32 * top + 1.0, 0.5)
     colour = OBJECTIVE_COLOURS[objective]
     for ax, scene in zip(axes, order):
         g = rows[rows["scene"] == scene].nlargest(top, "S2")[::-1]
@@ -168,7 +158,7 @@ def draw_interactions(pairs: pd.DataFrame, objective: str, top: int = 5,
         ax.set_title(scene + ("" if reliable else " (R² poor)"), fontsize="small")
         ax.set_xlabel("S2", fontsize="small")
         ax.tick_params(axis="x", labelsize="x-small")
-        ax.xaxis.set_major_locator(plt.MaxNLocator(4))
+        ax.xaxis.set_major_locator(MaxNLocator(4))
     fig.suptitle(f"Most interacting pairs (second-order Sobol on the surrogate), "
                  f"{OBJECTIVE_LABELS[objective]}", fontsize="medium")
     return fig

@@ -83,6 +83,21 @@ def new_figure(width: float = COLUMN_WIDTH, height: float = 3.6, ncols: int = 1,
     return fig, list(axes[0])
 
 
+def panel_grid(n: int, ncols: int, width: float, panel_height: float,
+               extra_height: float = 0.0, sharey: bool = False):
+    """``n`` axes in rows of at most ``ncols`` (constrained layout), ``panel_height`` inches
+    per row plus ``extra_height`` for titles and legends; the grid's cells past the n-th are
+    hidden.  Returns the figure and the ``n`` axes, row by row."""
+    ncols = max(1, min(ncols, n))
+    nrows = -(-n // ncols)
+    fig, grid = plt.subplots(nrows, ncols, figsize=(width, panel_height * nrows + extra_height),
+                             sharey=sharey, layout="constrained", squeeze=False)
+    axes = list(grid.flat)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return fig, axes[:n]
+
+
 def legend_below(ax, ncols: int = 1, fontsize: str = "small"):
     """The axes' legend under the plot, outside it (constrained layout makes the room): the
     data of a run can fill any corner of its axes, so a legend inside may hide some."""
