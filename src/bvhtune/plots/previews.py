@@ -9,13 +9,13 @@ measures.
 from __future__ import annotations
 
 import json
-import math
 import os
 from pathlib import Path
 from typing import Sequence
 
 import matplotlib.image as mpimg
-import matplotlib.pyplot as plt
+
+from bvhtune.plots.style import panel_grid
 
 __all__ = ["draw_previews", "read_scene_info"]
 
@@ -49,13 +49,9 @@ def draw_previews(images: Sequence[str | os.PathLike],
     if infos is not None and len(infos) != len(images):
         raise ValueError(f"{len(images)} preview images but {len(infos)} scene summaries")
     columns = min(columns, len(images))
-    rows = math.ceil(len(images) / columns)
-    fig, axes = plt.subplots(rows, columns, figsize=(3.2 * columns, 2.8 * rows),
-                             squeeze=False, layout="constrained")
-    for k, ax in enumerate(axes.flat):
+    fig, axes = panel_grid(len(images), columns, 3.2 * columns, 2.8)
+    for k, ax in enumerate(axes):
         ax.axis("off")
-        if k >= len(images):
-            continue
         path = Path(images[k])
         if not path.is_file():
             raise FileNotFoundError(f"preview image not found: {path}")
