@@ -114,7 +114,11 @@ def _f32_up(x: float) -> float:
 
 
 def _mt_block_lane(a, b, c, o, d):
-    """The kernels' Triangle4 Möller–Trumbore on one lane, in the same float64 order."""
+    """The kernels' Triangle4 Möller–Trumbore on one lane, in the same float64 order.
+
+    Written out scalar rather than calling ``_moller_trumbore_all``: the step oracle needs
+    the kernel's t to the last bit (it decides the culling, so the counters), and numpy's
+    ``einsum`` and ``@`` may sum the three products in another order or fuse them."""
     ox, oy, oz = o
     dx, dy, dz = d
     ax, ay, az = a
