@@ -6,7 +6,7 @@ import pytest
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 from bvhtune.bvh.errors import EmbreeBuildError
-from bvhtune.bvh.flat import bvh_nbytes, bvh_stats
+from bvhtune.bvh.flat import FlatBVH, bvh_nbytes, bvh_stats
 from bvhtune.bvh.traverse import trace_closest
 
 from bvh_meshes import load, random_rays
@@ -227,3 +227,55 @@ def test_single_triangle_and_tiny_meshes():
         bvh = build_bvh(vertices, np.array([[0, 1, 2]], np.int32), config)
         hit = trace_closest(bvh, [[0.2, 0.2, 1.0]], [[0, 0, -1.0]])
         assert hit["prim"][0] == 0 and hit["t"][0] == pytest.approx(1.0)
+
+
+def _fields_equal(a, b):
+    for name, x, y in zip(a._fields, a, b):
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and x.shape == y.shape, name
+            assert np.ascontiguousarray(x).tobytes() == np.ascontiguousarray(y).tobytes(), name
+        else:
+            assert x == y, name
+
+
+def _repacked(bvh):
+    """The same tree through FlatBVH's array constructor (pack_nodes, pack_blocks, leaf codes)."""
+    return FlatBVH(*bvh[:12])
+
+
+@pytest.mark.parametrize("config", [
+    RECOMMENDED, BuildConfig(quality=1), BuildConfig(quality=3, branchingFactor=8),
+    BuildConfig(branchingFactor=4, maxLeafSize=4, static=True),
+    BuildConfig(branchingFactor=8, compact=True, robust=True)],
+    ids=["recommended", "morton", "spatial-bvh8", "bvh4-static", "bvh8-compact"])
+def test_one_walk_flattening_equals_packing_the_builders_arrays(bunny, config):
+    """build_bvh writes the records, leaf codes and blocks in one walk of Embree's tree; the
+    array constructor packs them from plain arrays in separate passes: byte for byte the same."""
+    bvh = build_bvh(*bunny[:2], config)
+    _fields_equal(bvh, _repacked(bvh))
+    one = build_bvh(bunny[0], bunny[1][:1], config)  # the whole tree one leaf
+    assert one.root == -1 and len(one.nodes) == 0
+    _fields_equal(one, _repacked(one))
+
+
+def test_flattening_retries_with_exact_counts_when_a_bound_is_too_small(bunny, monkeypatch):
+    """Should a tree outgrow the arrays sized from the reference count, the walk stops before
+    their ends and the exact counts are used: the same tree as without the retry."""
+    from bvhtune.bvh import build as build_module
+    config = BuildConfig(branchingFactor=4, maxLeafSize=4)
+    expected = build_bvh(*bunny[:2], config)
+    real = build_module._flatten
+    statuses = []
+
+    def first_call_short(root, words_f32, words_i32, leaf_offset, leaf_count, leaf_block,
+                         prim_ref, sort_lanes, compact):
+        if not statuses:  # give the first walk 10 records only
+            words_f32, words_i32 = words_f32[:10], words_i32[:10]
+        result = real(root, words_f32, words_i32, leaf_offset, leaf_count, leaf_block,
+                      prim_ref, sort_lanes, compact)
+        statuses.append(result[-1])
+        return result
+
+    monkeypatch.setattr(build_module, "_flatten", first_call_short)
+    _fields_equal(build_bvh(*bunny[:2], config), expected)
+    assert statuses == [1, 0]

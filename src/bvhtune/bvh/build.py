@@ -7,10 +7,12 @@ functions writing into memory from ``rtcThreadLocalAlloc``.  After the build, th
 tree is flattened into arrays (:class:`~bvhtune.bvh.flat.FlatBVH`); the flattening counts as
 build time.
 
-Node records written by the callbacks (in Embree-owned memory, freed with the RTCBVH):
+Node records written by the callbacks (in Embree-owned memory, freed with the RTCBVH),
+sized by the node's own child count ``n``:
 
-* inner: ``int32 tag = 1, int32 n``, ``int64 child[8]`` (bytes 8..71),
-  ``float32 bounds[8][6]`` (bytes 72..263);
+* inner: ``int32 tag = 1, int32 n``, ``int64 child[n]`` (bytes 8..8 + 8n),
+  ``float32 bounds[n][6]`` (the next 24n bytes): 72 bytes for a BVH2 node, where a record
+  sized for eight children took 264 and spread each node over twice the cache lines;
 * leaf: ``int32 tag = 2, int32 n``, ``int32 primID[n]``.
 
 Quality 3 (spatial splits) passes a real ``splitPrimitive`` that clips the triangle at the
@@ -29,7 +31,20 @@ from numba import cfunc, njit, prange, types
 from .config import MAX_LEAF_SIZE_LIMIT, RECOMMENDED, BuildConfig
 from .embree_api import RTCBuildArguments, get_device, thread_local_alloc_address
 from .errors import EmbreeBuildError
-from .flat import FlatBVH
+from .flat import (
+    BLOCK_LANES,
+    CODE_ROW,
+    LEAF_COUNT_BITS,
+    NODE_ROWS,
+    REF_ROW,
+    FlatBVH,
+    aligned_empty,
+    fill_blocks,
+    leaf_codes,
+    node_dtype,
+    pack_blocks,
+    pack_nodes,
+)
 from .pointers import (
     as_float32_ptr,
     as_int32_ptr,
@@ -46,15 +61,26 @@ SPATIAL_SPLIT_CAPACITY = 2.0
 
 _TAG_INNER = 1
 _TAG_LEAF = 2
-_INNER_BYTES = 8 + 8 * 8 + 4 * 6 * 8
 _CHILD_WORD = 1         # int64 index of child[0]
-_BOUNDS_FLOAT = 18      # float32 index of bounds[0][0]
 
 # user data shared with the callbacks: int64 words
 _CTX_ALLOC_FN = 0
 _CTX_VERTICES = 1
 _CTX_TRIANGLES = 2
+_CTX_ERROR = 3          # set to 1 by a callback given a child count its node was not made for
 _CTX_WORDS = 4
+
+
+@njit(cache=True)
+def _inner_bytes(n):
+    """Bytes of an inner node record with ``n`` children (header, child pointers, boxes)."""
+    return 8 + 8 * n + 24 * n
+
+
+@njit(cache=True)
+def _bounds_float(n):
+    """float32 index of ``bounds[0][0]`` in an inner node record with ``n`` children."""
+    return 2 + 2 * n
 
 
 # --- build callbacks (called by Embree from several threads at once) -------------------------
@@ -62,7 +88,8 @@ _CTX_WORDS = 4
 @cfunc(types.voidptr(types.voidptr, types.uint32, types.voidptr), cache=True, nopython=True)
 def _create_node(allocator, child_count, user_ptr):
     ctx = as_int64_ptr(user_ptr)
-    mem = call_thread_local_alloc(ctx[_CTX_ALLOC_FN], allocator, np.int64(_INNER_BYTES), np.int64(16))
+    mem = call_thread_local_alloc(ctx[_CTX_ALLOC_FN], allocator,
+                                  np.int64(_inner_bytes(np.int64(child_count))), np.int64(16))
     head = as_int32_ptr(mem)
     head[0] = _TAG_INNER
     head[1] = np.int32(child_count)
@@ -72,6 +99,10 @@ def _create_node(allocator, child_count, user_ptr):
 @cfunc(types.void(types.voidptr, types.CPointer(types.int64), types.uint32, types.voidptr),
        cache=True, nopython=True)
 def _set_node_children(node, children, child_count, user_ptr):
+    # The record was sized for the count given to createNode: never write past it
+    if as_int32_ptr(node)[1] != np.int32(child_count):
+        as_int64_ptr(user_ptr)[_CTX_ERROR] = 1
+        return
     words = as_int64_ptr(node)
     for i in range(child_count):
         words[_CHILD_WORD + i] = children[i]
@@ -80,10 +111,15 @@ def _set_node_children(node, children, child_count, user_ptr):
 @cfunc(types.void(types.voidptr, types.CPointer(types.int64), types.uint32, types.voidptr),
        cache=True, nopython=True)
 def _set_node_bounds(node, bounds, child_count, user_ptr):
+    n = as_int32_ptr(node)[1]
+    if n != np.int32(child_count):
+        as_int64_ptr(user_ptr)[_CTX_ERROR] = 1
+        return
     out = as_float32_ptr(node)
+    first = _bounds_float(np.int64(n))
     for i in range(child_count):
         b = as_float32_ptr(bounds[i])  # RTCBounds: lower xyz, pad, upper xyz, pad
-        base = _BOUNDS_FLOAT + 6 * i
+        base = first + 6 * i
         out[base + 0] = b[0]
         out[base + 1] = b[1]
         out[base + 2] = b[2]
@@ -234,18 +270,18 @@ def _count_tree(root):
 
 
 @njit(cache=True)
-def _write_leaf(ptr, leaf, next_ref, leaf_offset, leaf_count, prim_ref):
-    head = as_int32_ptr(ptr)
-    leaf_offset[leaf] = next_ref
-    leaf_count[leaf] = head[1]
-    for i in range(head[1]):
-        prim_ref[next_ref + i] = head[2 + i]
-    return next_ref + head[1]
+def _flatten(root, words_f32, words_i32, leaf_offset, leaf_count, leaf_block, prim_ref,
+             sort_lanes, compact):
+    """Copy the pointer tree into the node records and leaf arrays in one depth-first walk.
 
-
-@njit(cache=True)
-def _flatten(root, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, sort_lanes):
-    """Copy the pointer tree into the wide-node arrays (see :mod:`bvhtune.bvh.flat`).
+    Writes, for every inner node, its whole record (:mod:`bvhtune.bvh.flat`): the children's
+    boxes in rows 0..5 (``words_f32``), the references in REF_ROW and the kernels' leaf codes
+    in CODE_ROW (``words_i32``), padding lanes as boxes at +inf with reference 0; and for every
+    leaf its offset, count and first Triangle4 block (``leaf_block``; for ``compact`` leaves
+    the code holds the offset instead).  The arrays are sized by the caller from an upper
+    bound; returns ``(inner nodes, leaves, references, blocks, depth, status)`` with status 0,
+    or 1 when a capacity would be exceeded (nothing was written past any array's end, and the
+    caller retries with the exact counts of :func:`_count_tree`).
 
     Inner nodes are numbered in depth-first preorder, so a node's first inner child is the
     next record and a subtree stays together in memory: a ray descending the tree mostly
@@ -257,42 +293,65 @@ def _flatten(root, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, s
 
     ``sort_lanes`` (static scenes) orders each node's children by decreasing surface area,
     so shadow rays try the largest child first; otherwise the lanes keep the builder's
-    order.  ``child_bounds`` arrives filled with +inf, so unused lanes are boxes no ray
-    enters.
+    order.  One walk instead of a counting walk, a copy into temporary arrays and a repack
+    into records (until 2026-12-25): the pointer tree is read once, and nothing is written
+    twice.
     """
+    cap_inner = words_i32.shape[0]
+    cap_leaves = leaf_count.shape[0]
+    cap_refs = prim_ref.shape[0]
+    width = words_i32.shape[2]
     head = as_int32_ptr(root)
     if head[0] == _TAG_LEAF:  # the whole tree is one leaf
-        _write_leaf(root, 0, 0, leaf_offset, leaf_count, prim_ref)
-        return
-    n_inner = child_ref.shape[0]
-    # work stack of (pointer, parent node, parent lane)
-    work_ptr = np.empty(n_inner, np.int64)
-    work_parent = np.empty(n_inner, np.int64)
-    work_lane = np.empty(n_inner, np.int64)
+        n = head[1]
+        if cap_leaves < 1 or n > cap_refs:
+            return 0, 0, 0, 0, 1, 1
+        leaf_offset[0] = 0
+        leaf_count[0] = n
+        leaf_block[0] = 0
+        for i in range(n):
+            prim_ref[i] = head[2 + i]
+        return 0, 1, n, (n + BLOCK_LANES - 1) // BLOCK_LANES, 1, 0
+    # work stack of (pointer, parent node, parent lane, depth)
+    work_ptr = np.empty(cap_inner, np.int64)
+    work_parent = np.empty(cap_inner, np.int64)
+    work_lane = np.empty(cap_inner, np.int64)
+    work_depth = np.empty(cap_inner, np.int64)
     top = 1
     work_ptr[0] = root
     work_parent[0] = -1
     work_lane[0] = 0
+    work_depth[0] = 1
     next_inner = 0
     next_leaf = 0
     next_ref = 0
+    next_block = 0
+    max_depth = 0
     order = np.empty(8, np.int64)
     areas = np.empty(8, np.float64)
     while top > 0:
         top -= 1
+        if next_inner >= cap_inner:
+            return next_inner, next_leaf, next_ref, next_block, max_depth, 1
         ptr = work_ptr[top]
+        depth = work_depth[top]
+        max_depth = max(max_depth, depth)
         node = next_inner
         next_inner += 1
         if work_parent[top] >= 0:
-            child_ref[work_parent[top], work_lane[top]] = node
+            words_i32[work_parent[top], REF_ROW, work_lane[top]] = node
+            words_i32[work_parent[top], CODE_ROW, work_lane[top]] = node
         head = as_int32_ptr(ptr)
         words = as_int64_ptr(ptr)
         fl = as_float32_ptr(ptr)
         n = head[1]
+        if n > width:
+            return next_inner, next_leaf, next_ref, next_block, max_depth, 1
+        first_bound = _bounds_float(np.int64(n))
         for i in range(n):
             order[i] = i
             if sort_lanes:
-                b = _BOUNDS_FLOAT + 6 * i
+                b = first_bound + 6 * i
                 ex = fl[b + 3] - fl[b + 0]
                 ey = fl[b + 4] - fl[b + 1]
                 ez = fl[b + 5] - fl[b + 2]
@@ -308,23 +367,44 @@ def _flatten(root, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, s
                     j -= 1
         for lane in range(n):
             i = order[lane]
-            b = _BOUNDS_FLOAT + 6 * i
+            b = first_bound + 6 * i
             for k in range(6):
-                child_bounds[node, k, lane] = fl[b + k]
+                words_f32[node, k, lane] = fl[b + k]
             child = words[_CHILD_WORD + i]
-            if as_int32_ptr(child)[0] == _TAG_LEAF:
-                child_ref[node, lane] = -1 - next_leaf
-                next_ref = _write_leaf(child, next_leaf, next_ref, leaf_offset, leaf_count, prim_ref)
+            leaf = as_int32_ptr(child)
+            if leaf[0] == _TAG_LEAF:
+                count = leaf[1]
+                if next_leaf >= cap_leaves or next_ref + count > cap_refs:
+                    return next_inner, next_leaf, next_ref, next_block, max_depth, 1
+                leaf_offset[next_leaf] = next_ref
+                leaf_count[next_leaf] = count
+                leaf_block[next_leaf] = next_block
+                start = next_ref if compact else next_block
+                words_i32[node, REF_ROW, lane] = -1 - next_leaf
+                words_i32[node, CODE_ROW, lane] = -1 - ((start << LEAF_COUNT_BITS) | count)
+                for r in range(count):
+                    prim_ref[next_ref + r] = leaf[2 + r]
+                next_ref += count
+                next_block += (count + BLOCK_LANES - 1) // BLOCK_LANES
                 next_leaf += 1
+        for lane in range(n, width):  # padding lanes: a box at +inf, never followed
+            for k in range(6):
+                words_f32[node, k, lane] = np.inf
+            words_i32[node, REF_ROW, lane] = 0
+            words_i32[node, CODE_ROW, lane] = 0
         # push the inner children in reverse, so that lane 0's comes next
         for step in range(n):
             lane = n - 1 - step
             child = words[_CHILD_WORD + order[lane]]
             if as_int32_ptr(child)[0] != _TAG_LEAF:
+                if top >= cap_inner:
+                    return next_inner, next_leaf, next_ref, next_block, max_depth, 1
                 work_ptr[top] = child
                 work_parent[top] = node
                 work_lane[top] = lane
+                work_depth[top] = depth + 1
                 top += 1
+    return next_inner, next_leaf, next_ref, next_block, max_depth + 1, 0
 
 
 # --- public entry point ----------------------------------------------------------------------
@@ -460,20 +540,87 @@ def build_bvh(vertices, triangles, config: BuildConfig = RECOMMENDED, threads: i
             device.clear_errors()
             root = lib.rtcBuildBVH(ctypes.byref(args))
             device.raise_if_error("rtcBuildBVH", config, failed=not root)
-            n_inner, n_leaves, n_refs, depth = _count_tree(root)
-            if depth > MAX_TREE_DEPTH:
+            if ctx[_CTX_ERROR]:
                 raise EmbreeBuildError(
-                    f"rtcBuildBVH returned a tree deeper than {MAX_TREE_DEPTH} levels", 0, config)
-            width = config.branchingFactor
-            child_bounds = np.full((n_inner, 6, width), np.inf, np.float32)
-            child_ref = np.zeros((n_inner, width), np.int32)
-            leaf_offset = np.empty(n_leaves, np.int32)
-            leaf_count = np.empty(n_leaves, np.int32)
-            prim_ref = np.empty(n_refs, np.int32)
-            _flatten(root, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, config.static)
+                    "rtcBuildBVH set a node's children or bounds with another child count "
+                    "than it created the node with", 0, config)
+            tree = _flat_tree(root, capacity, config)
         finally:
             if config.static:
                 lib.rtcReleaseBVH(handle)
-    return FlatBVH(child_bounds, child_ref, leaf_offset, leaf_count, prim_ref, root_bounds,
-                   vertices, triangles, width, 0 if n_inner else -1, int(config.robust),
-                   int(config.compact))
+    return _flat_bvh(tree, root_bounds, vertices, triangles, config)
+
+
+def _flat_tree(root, capacity: int, config: BuildConfig):
+    """Flatten the pointer tree (``_flatten``) into arrays sized from an upper bound.
+
+    Every inner node has at least two children and every leaf a reference, so a tree over
+    ``capacity`` references has fewer inner nodes and leaves than that: one walk fills
+    arrays of that size and keeps their used part.  Should a tree break the bound,
+    ``_flatten`` stops before writing past an end and the exact counts are taken.
+    """
+    width = config.branchingFactor
+    for attempt in range(2):
+        if attempt == 0:
+            cap_inner = cap_leaves = cap_refs = max(int(capacity), 1)
+        else:
+            n_inner, n_leaves, n_refs, depth = _count_tree(root)
+            if depth > MAX_TREE_DEPTH:
+                break
+            cap_inner, cap_leaves, cap_refs = max(n_inner, 1), max(n_leaves, 1), max(n_refs, 1)
+        nodes = aligned_empty((cap_inner,), node_dtype(width))
+        words_f32 = nodes.view(np.float32).reshape(cap_inner, NODE_ROWS, width)
+        words_i32 = nodes.view(np.int32).reshape(cap_inner, NODE_ROWS, width)
+        leaf_offset = np.empty(cap_leaves, np.int32)
+        leaf_count = np.empty(cap_leaves, np.int32)
+        leaf_block = np.empty(cap_leaves, np.int32)
+        prim_ref = np.empty(cap_refs, np.int32)
+        n_inner, n_leaves, n_refs, n_blocks, depth, status = _flatten(
+            root, words_f32, words_i32, leaf_offset, leaf_count, leaf_block, prim_ref,
+            config.static, config.compact)
+        if status == 0:
+            break
+    else:
+        raise EmbreeBuildError("rtcBuildBVH returned a tree its own counts do not describe",
+                               0, config)
+    if depth > MAX_TREE_DEPTH:
+        raise EmbreeBuildError(
+            f"rtcBuildBVH returned a tree deeper than {MAX_TREE_DEPTH} levels", 0, config)
+    if n_leaves:  # the leaf codes' fields (leaf_codes' check; starts grow leaf by leaf)
+        last_start = (leaf_offset if config.compact else leaf_block)[n_leaves - 1]
+        if (leaf_count[:n_leaves].max() >= 1 << LEAF_COUNT_BITS
+                or last_start >= 1 << (31 - LEAF_COUNT_BITS)):
+            raise ValueError(f"leaves too large or too many to encode: at most "
+                             f"{(1 << LEAF_COUNT_BITS) - 1} triangles and "
+                             f"{1 << (31 - LEAF_COUNT_BITS)} blocks")
+    return (nodes[:n_inner], leaf_offset[:n_leaves], leaf_count[:n_leaves],
+            leaf_block[:n_leaves], prim_ref[:n_refs], n_blocks)
+
+
+def _flat_bvh(tree, root_bounds, vertices, triangles, config: BuildConfig) -> FlatBVH:
+    """The FlatBVH of a flattened tree: the root record, the coordinate bound and the
+    Triangle4 blocks (none for compact leaves)."""
+    nodes, leaf_offset, leaf_count, leaf_block, prim_ref, n_blocks = tree
+    width = config.branchingFactor
+    root = 0 if len(nodes) else -1
+    root_node = pack_nodes(np.where(np.arange(width) == 0, root_bounds[None, :, None],
+                                    np.float32(np.inf)).reshape(1, 6, width),
+                           np.full((1, width), root, np.int32))
+    root_words = root_node.view(np.int32).reshape(1, NODE_ROWS, width)
+    root_words[0, CODE_ROW] = root_words[0, REF_ROW]
+    if root < 0:  # the whole tree is one leaf, starting at block (or reference) 0
+        root_words[0, CODE_ROW, 0] = leaf_codes([0], leaf_count[:1])[0]
+    lo, hi = root_bounds[:3].astype(np.float64), root_bounds[3:].astype(np.float64)
+    coord_bound = np.maximum(np.abs(lo), np.abs(hi))
+    if config.compact:
+        blocks, leaf_block = pack_blocks(leaf_offset, leaf_count, prim_ref, vertices,
+                                         triangles, True)
+    else:
+        blocks = fill_blocks(leaf_offset, leaf_count, leaf_block, prim_ref, vertices,
+                             triangles, n_blocks)
+    return FlatBVH(nodes["bounds"], nodes["refs"], leaf_offset, leaf_count, prim_ref,
+                   root_bounds, vertices, triangles, width, root, int(config.robust),
+                   int(config.compact), nodes=nodes,
+                   node_refs=nodes.view(np.int32).reshape(-1, NODE_ROWS, width),
+                   root_node=root_node, coord_bound=coord_bound, blocks=blocks,
+                   block_prims=blocks.view(np.int32), leaf_block=leaf_block)

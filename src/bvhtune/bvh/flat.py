@@ -48,6 +48,7 @@ from numba import njit, prange
 from . import cache_lock  # noqa: F401  (numba's cache writes serialised across processes)
 
 __all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of", "leaf_codes", "node_dtype", "pack_nodes",
+           "pack_blocks", "fill_blocks", "block_starts", "aligned_empty",
            "NODE_ROWS", "REF_ROW", "CODE_ROW", "LEAF_COUNT_BITS"]
 
 #: 32-bit words per lane of a node record: 6 bound planes, the child reference, padding
@@ -90,7 +91,7 @@ class _FlatBVHFields(NamedTuple):
     leaf_block: np.ndarray      # int32 (leaves,) first block of each leaf (empty if compact)
 
 
-def _aligned_empty(shape, dtype, align=_ALIGN):
+def aligned_empty(shape, dtype, align=_ALIGN):
     """Uninitialised array whose data pointer is aligned to ``align`` bytes."""
     dtype = np.dtype(dtype)
     nbytes = int(np.prod(shape)) * dtype.itemsize
@@ -114,7 +115,7 @@ def pack_nodes(child_bounds: np.ndarray, child_ref: np.ndarray) -> np.ndarray:
     ``_encode_leaves``, which needs the leaves' blocks: until then they are unset.
     """
     n, _, width = child_bounds.shape
-    nodes = _aligned_empty((n,), node_dtype(width))
+    nodes = aligned_empty((n,), node_dtype(width))
     nodes["bounds"] = child_bounds
     nodes["refs"] = np.where(np.isfinite(child_bounds[:, 0]), child_ref, 0)
     return nodes
@@ -158,11 +159,10 @@ def _gather_references(prim_ref, vertices, triangles, out):
 
 
 @njit(cache=True)
-def _fill_blocks(leaf_offset, leaf_count, prim_ref, gathered, leaf_block, blocks, ids):
+def _fill_blocks(leaf_offset, leaf_count, leaf_block, prim_ref, gathered, blocks, ids):
     """Write every block whole (lanes past a leaf's end: zero triangles, id -1) in one pass."""
-    b = 0
     for leaf in range(leaf_count.shape[0]):
-        leaf_block[leaf] = b
+        b = leaf_block[leaf]
         first = leaf_offset[leaf]
         count = leaf_count[leaf]
         for k in range(0, count, BLOCK_LANES):
@@ -181,6 +181,28 @@ def _fill_blocks(leaf_offset, leaf_count, prim_ref, gathered, leaf_block, blocks
             b += 1
 
 
+def block_starts(leaf_count) -> tuple[np.ndarray, int]:
+    """Each leaf's first Triangle4 block (leaves in order, ``ceil(count / 4)`` blocks each)
+    and the number of blocks."""
+    per_leaf = (np.asarray(leaf_count, np.int64) + BLOCK_LANES - 1) // BLOCK_LANES
+    starts = np.zeros(len(per_leaf), np.int32)
+    np.cumsum(per_leaf[:-1], out=starts[1:])
+    return starts, int(per_leaf.sum())
+
+
+def fill_blocks(leaf_offset, leaf_count, leaf_block, prim_ref, vertices, triangles,
+                n_blocks: int) -> np.ndarray:
+    """The Triangle4 blocks of leaves whose first blocks (``leaf_block``) are known."""
+    blocks = aligned_empty((n_blocks, BLOCK_ROWS, BLOCK_LANES), np.float32)
+    # two passes (gather the references' vertices, then copy them into the blocks) measured
+    # 1.5-2.5x faster than gathering straight into the blocks; the gathered copy is dropped
+    gathered = np.empty((len(prim_ref), 9), np.float32)
+    _gather_references(prim_ref, vertices, triangles, gathered)
+    _fill_blocks(leaf_offset, leaf_count, leaf_block, prim_ref, gathered, blocks,
+                 blocks.view(np.int32))
+    return blocks
+
+
 def pack_blocks(leaf_offset, leaf_count, prim_ref, vertices, triangles, compact: bool):
     """Leaves as SoA blocks of four triangles (Embree's Triangle4), 64-byte aligned.
 
@@ -190,19 +212,11 @@ def pack_blocks(leaf_offset, leaf_count, prim_ref, vertices, triangles, compact:
     triangles, which no ray hits.  ``compact`` leaves keep only the references: no blocks.
     """
     if compact:
-        return (_aligned_empty((0, BLOCK_ROWS, BLOCK_LANES), np.float32),
+        return (aligned_empty((0, BLOCK_ROWS, BLOCK_LANES), np.float32),
                 np.zeros(0, np.int32))
-    counts = np.asarray(leaf_count, np.int64)
-    n_blocks = int(((counts + BLOCK_LANES - 1) // BLOCK_LANES).sum())
-    blocks = _aligned_empty((n_blocks, BLOCK_ROWS, BLOCK_LANES), np.float32)
-    leaf_block = np.empty(len(counts), np.int32)
-    # two passes (gather the references' vertices, then copy them into the blocks) measured
-    # 1.5-2.5x faster than gathering straight into the blocks; the gathered copy is dropped
-    gathered = np.empty((len(prim_ref), 9), np.float32)
-    _gather_references(prim_ref, vertices, triangles, gathered)
-    _fill_blocks(leaf_offset, leaf_count, prim_ref, gathered, leaf_block, blocks,
-                 blocks.view(np.int32))
-    return blocks, leaf_block
+    leaf_block, n_blocks = block_starts(leaf_count)
+    return (fill_blocks(leaf_offset, leaf_count, leaf_block, prim_ref, vertices, triangles,
+                        n_blocks), leaf_block)
 
 
 class FlatBVH(_FlatBVHFields):
