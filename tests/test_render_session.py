@@ -73,6 +73,25 @@ def test_counters_follow_the_configuration_but_rays_do_not(session, scene):
     assert (a.node_visits, a.triangle_tests) != (b.node_visits, b.triangle_tests)
 
 
+def test_a_cameras_frame_is_computed_once_and_other_objects_every_time(session, scene):
+    """A Camera is immutable, so the session reuses its frame; any other object with a
+    position, target and field of view is read afresh (it may have changed)."""
+    from types import SimpleNamespace
+
+    from bvhtune.render.camera import camera_frame
+    camera = scene.camera_points[0]
+    first = session._camera(camera)
+    assert session._camera(camera) is first
+    np.testing.assert_array_equal(first, camera_frame(camera, 32, 24))
+    other = Camera((1.0, 1.0, 3.0), (0.0, 0.5, 0.0), 30.0)
+    assert not np.array_equal(session._camera(other), first)
+    loose = SimpleNamespace(position=(0.0, 1.0, 3.0), target=(0.0, 0.5, 0.0), vertical_fov=45.0)
+    np.testing.assert_array_equal(session._camera(loose), first)
+    assert session.measure(RECOMMENDED, camera).rays == session.measure(RECOMMENDED, loose).rays
+    loose.vertical_fov = 30.0
+    assert not np.array_equal(session._camera(loose), first)
+
+
 def test_frames_differ_and_progressive_mean_is_their_mean(session, scene):
     camera = scene.camera_points[0]
     frames = []

@@ -34,6 +34,7 @@ from numba.core import event as numba_event
 
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
+from bvhtune.scene.cameras import Camera
 
 from ._kernel_cache import compile_in_turns, turn_lock_prefix
 from .camera import camera_frame
@@ -196,6 +197,7 @@ class RenderSession:
         self.triangle_material = np.ascontiguousarray(scene.triangle_material, dtype=np.int32)
         self.scene_scale = float(scene.diagonal)
         self._image = np.zeros((self.height, self.width, 3), np.float64)
+        self._camera_frames: dict[int, tuple[Camera, np.ndarray]] = {}
         self._tile_counters = np.zeros((tile_count(self.width, self.height), N_COUNTERS),
                                        np.int64)
         #: the image of the last frame rendered by :meth:`measure` (float64 (H, W, 3))
@@ -249,7 +251,15 @@ class RenderSession:
         return {"textures": self.textures, "uvs": self.uvs, "alpha": self.alpha}
 
     def _camera(self, camera) -> np.ndarray:
-        return camera_frame(camera, self.width, self.height)
+        # A Camera is immutable, so its frame is computed once per session: a search renders
+        # one camera 40 times, and camera_frame's small numpy calls cost about 0.2 ms each
+        if not isinstance(camera, Camera):
+            return camera_frame(camera, self.width, self.height)
+        cached = self._camera_frames.get(id(camera))
+        if cached is None:  # the entry keeps the camera alive, so its id is not reused
+            cached = self._camera_frames[id(camera)] = (camera, camera_frame(
+                camera, self.width, self.height))
+        return cached[1]
 
     def build(self, config: BuildConfig):
         """Build the BVH for ``config``; returns ``(bvh, seconds)``.
@@ -276,14 +286,16 @@ class RenderSession:
         self._use_threads()
         image, tiles = self._image, self._tile_counters
         for _attempt in range(2):
-            compiled = len(_render_tiles.signatures)
+            # the overloads' count, not .signatures (a list of every signature rebuilt per
+            # call: 0.2 ms a frame)
+            compiled = len(_render_tiles.overloads)
             seconds = render_frame(bvh, self.materials, self.lights, self.triangle_material,
                                    cam, self.width, self.height, seed=self.seed,
                                    frame=frame, max_bounces=self.max_bounces,
                                    mode=self._mode_code, scene_scale=self.scene_scale,
                                    image=image, tile_counters=tiles, record=record,
                                    **self._texture_arguments())
-            if len(_render_tiles.signatures) == compiled:
+            if len(_render_tiles.overloads) == compiled:
                 break  # nothing was compiled or loaded inside the timed call
         totals = tiles.sum(axis=0)
         self.last_image = image.copy()
