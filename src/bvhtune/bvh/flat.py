@@ -34,8 +34,10 @@ in lane 0 (so the root box is tested by the same code as any other box) and ``co
 the largest coordinate magnitude per axis, which bounds the rounding error of the float32
 box test.
 
-Repacking the builder's arrays into records happens when a :class:`FlatBVH` is constructed,
-i.e. inside :func:`~bvhtune.bvh.build.build_bvh`, so it counts as build time (flattening).
+:func:`~bvhtune.bvh.build.build_bvh` writes the records, leaf codes and leaf arrays in its one
+walk over Embree's tree, then the blocks (:func:`fill_blocks`), so all of it counts as build time
+(flattening).  :class:`FlatBVH` also packs the same fields from plain builder arrays
+(:func:`pack_nodes`, :func:`pack_blocks`, :func:`leaf_codes`): another builder's tree, or a test's.
 """
 
 from __future__ import annotations
@@ -223,7 +225,8 @@ class FlatBVH(_FlatBVHFields):
     """The flattened BVH (see the module docstring).
 
     Constructed from the builder's arrays (the first 12 fields); the node records and the
-    derived fields are computed here unless given (numba passes all fields when it boxes one).
+    derived fields are computed here unless given (``build_bvh`` and numba, when it boxes
+    one, pass all fields).
     """
 
     __slots__ = ()
