@@ -118,7 +118,9 @@ def _mt_block_lane(a, b, c, o, d):
 
     Written out scalar rather than calling ``_moller_trumbore_all``: the step oracle needs
     the kernel's t to the last bit (it decides the culling, so the counters), and numpy's
-    ``einsum`` and ``@`` may sum the three products in another order or fuse them."""
+    ``einsum`` and ``@`` may sum the three products in another order or fuse them.  Nor does
+    it call the kernel's ``_block_moller_trumbore``, which it has the shape of: an oracle
+    running the code under test would agree with any mistake in it."""
     ox, oy, oz = o
     dx, dy, dz = d
     ax, ay, az = a

@@ -39,11 +39,12 @@ from .flat import (
     REF_ROW,
     FlatBVH,
     aligned_empty,
+    coordinate_bound,
     fill_blocks,
     leaf_codes,
     node_dtype,
     pack_blocks,
-    pack_nodes,
+    root_record,
 )
 from .pointers import (
     as_float32_ptr,
@@ -603,15 +604,9 @@ def _flat_bvh(tree, root_bounds, vertices, triangles, config: BuildConfig) -> Fl
     nodes, leaf_offset, leaf_count, leaf_block, prim_ref, n_blocks = tree
     width = config.branchingFactor
     root = 0 if len(nodes) else -1
-    root_node = pack_nodes(np.where(np.arange(width) == 0, root_bounds[None, :, None],
-                                    np.float32(np.inf)).reshape(1, 6, width),
-                           np.full((1, width), root, np.int32))
-    root_words = root_node.view(np.int32).reshape(1, NODE_ROWS, width)
-    root_words[0, CODE_ROW] = root_words[0, REF_ROW]
-    if root < 0:  # the whole tree is one leaf, starting at block (or reference) 0
-        root_words[0, CODE_ROW, 0] = leaf_codes([0], leaf_count[:1])[0]
-    lo, hi = root_bounds[:3].astype(np.float64), root_bounds[3:].astype(np.float64)
-    coord_bound = np.maximum(np.abs(lo), np.abs(hi))
+    # a one-leaf tree's leaf starts at block (or reference) 0
+    root_node = root_record(root_bounds, root, width,
+                            leaf_codes([0], leaf_count[:1])[0] if root < 0 else 0)
     if config.compact:
         blocks, leaf_block = pack_blocks(leaf_offset, leaf_count, prim_ref, vertices,
                                          triangles, True)
@@ -622,5 +617,5 @@ def _flat_bvh(tree, root_bounds, vertices, triangles, config: BuildConfig) -> Fl
                    root_bounds, vertices, triangles, width, root, int(config.robust),
                    int(config.compact), nodes=nodes,
                    node_refs=nodes.view(np.int32).reshape(-1, NODE_ROWS, width),
-                   root_node=root_node, coord_bound=coord_bound, blocks=blocks,
+                   root_node=root_node, coord_bound=coordinate_bound(root_bounds), blocks=blocks,
                    block_prims=blocks.view(np.int32), leaf_block=leaf_block)

@@ -50,7 +50,8 @@ from numba import njit, prange
 from . import cache_lock  # noqa: F401  (numba's cache writes serialised across processes)
 
 __all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of", "leaf_codes", "node_dtype", "pack_nodes",
-           "pack_blocks", "fill_blocks", "block_starts", "aligned_empty",
+           "pack_blocks", "fill_blocks", "block_starts", "aligned_empty", "root_record",
+           "coordinate_bound",
            "NODE_ROWS", "REF_ROW", "CODE_ROW", "LEAF_COUNT_BITS"]
 
 #: 32-bit words per lane of a node record: 6 bound planes, the child reference, padding
@@ -221,6 +222,26 @@ def pack_blocks(leaf_offset, leaf_count, prim_ref, vertices, triangles, compact:
                         n_blocks), leaf_block)
 
 
+def root_record(root_bounds, root: int, width: int, first_leaf_code: int) -> np.ndarray:
+    """The one-record node holding the root's box in lane 0 (the other lanes at +inf): its
+    reference is ``root``, and so is its code, or ``first_leaf_code`` when the whole tree is
+    one leaf (``root`` -1)."""
+    node = pack_nodes(np.where(np.arange(width) == 0, root_bounds[None, :, None],
+                               np.float32(np.inf)).reshape(1, 6, width),
+                      np.full((1, width), root, np.int32))
+    words = node.view(np.int32).reshape(1, NODE_ROWS, width)
+    words[0, CODE_ROW] = words[0, REF_ROW]
+    if root < 0:
+        words[0, CODE_ROW, 0] = first_leaf_code
+    return node
+
+
+def coordinate_bound(root_bounds) -> np.ndarray:
+    """The largest coordinate magnitude per axis over the root's box (float64 (3,))."""
+    lo, hi = root_bounds[:3].astype(np.float64), root_bounds[3:].astype(np.float64)
+    return np.maximum(np.abs(lo), np.abs(hi))
+
+
 class FlatBVH(_FlatBVHFields):
     """The flattened BVH (see the module docstring).
 
@@ -243,17 +264,13 @@ class FlatBVH(_FlatBVHFields):
             child_bounds = nodes["bounds"]
             child_ref = nodes["refs"]
             root_bounds = np.asarray(root_bounds, np.float32)
-            root_node = pack_nodes(np.where(np.arange(width) == 0, root_bounds[None, :, None],
-                                            np.float32(np.inf))[None].reshape(1, 6, width),
-                                   np.full((1, width), root, np.int32))
-            lo, hi = root_bounds[:3].astype(np.float64), root_bounds[3:].astype(np.float64)
-            coord_bound = np.maximum(np.abs(lo), np.abs(hi))
+            coord_bound = coordinate_bound(root_bounds)
             blocks, leaf_block = pack_blocks(leaf_offset, leaf_count, prim_ref, vertices,
                                              triangles, bool(compact))
             block_prims = blocks.view(np.int32)
             codes = leaf_codes(leaf_offset if compact else leaf_block, leaf_count)
             _encode_leaves(nodes, codes)
-            _encode_leaves(root_node, codes)
+            root_node = root_record(root_bounds, root, width, codes[0] if len(codes) else 0)
         return super().__new__(cls, child_bounds, child_ref, leaf_offset, leaf_count, prim_ref,
                                root_bounds, vertices, triangles, width, root,
                                robust, compact, nodes, node_refs, root_node, coord_bound, blocks,
