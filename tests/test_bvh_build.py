@@ -84,6 +84,76 @@ def test_quality_3_really_splits_primitives():
     assert split["sah_cost"] < binned["sah_cost"]
 
 
+def _clipped_bounds(triangle, dim, pos, keep_below):
+    """Oracle: the box of the part of ``triangle`` on one side of the plane x[dim] = pos,
+    clipped as a polygon (Sutherland-Hodgman) in float64; None when nothing is left."""
+    inside = (lambda p: p[dim] <= pos) if keep_below else (lambda p: p[dim] >= pos)
+    points = []
+    for a, b in zip(triangle, np.roll(triangle, -1, axis=0)):
+        if inside(a):
+            points.append(a)
+        if (a[dim] - pos) * (b[dim] - pos) < 0:  # the edge crosses the plane
+            crossing = a + (pos - a[dim]) / (b[dim] - a[dim]) * (b - a)
+            crossing[dim] = pos
+            points.append(crossing)
+    return np.array(points) if points else None
+
+
+def test_split_primitive_bounds_the_clipped_triangle_on_each_side():
+    """Quality 3's splitPrimitive callback, called through its C address as Embree calls it,
+    against polygon clipping in float64: each side's box holds its part of the triangle (also
+    of an earlier fragment's box) within float32 rounding and is never inverted."""
+    import ctypes
+
+    from bvhtune.bvh import build
+
+    rng = np.random.default_rng(11)
+    vertices = rng.normal(size=(300, 3)).astype(np.float32)
+    vertices[:100] = np.round(vertices[:100] * 2) / 2  # vertices on the split planes
+    triangles = rng.integers(0, 300, size=(400, 3)).astype(np.int32)
+    ctx = np.zeros(build._CTX_WORDS, np.int64)
+    ctx[build._CTX_VERTICES] = vertices.ctypes.data
+    ctx[build._CTX_TRIANGLES] = triangles.ctypes.data
+    split = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_uint32, ctypes.c_float,
+                             ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)(
+        build._split_primitive.address)
+    eps = 1e-5
+    for trial in range(3000):
+        t = trial % len(triangles)
+        triangle = vertices[triangles[t]].astype(np.float64)
+        lo, hi = triangle.min(axis=0), triangle.max(axis=0)
+        if trial % 3 == 0:  # a fragment of an earlier split: a sub-box of the triangle's box
+            lo, hi = np.sort(rng.uniform(lo, hi, size=(2, 3)), axis=0)
+        prim = np.zeros(8, np.float32)
+        prim[:3], prim[4:7] = lo, hi
+        prim.view(np.int32)[7] = t
+        dim = int(rng.integers(3))
+        # Embree splits a reference only inside its box (at the bin boundaries it spans);
+        # a quarter of the planes go through a vertex, clamped into the box
+        pos = np.float32(np.clip(triangle[rng.integers(3), dim], lo[dim], hi[dim])
+                         if trial % 4 == 0 else rng.uniform(lo[dim], hi[dim]))
+        left, right = np.full(8, np.nan, np.float32), np.full(8, np.nan, np.float32)
+        split(prim.ctypes.data, dim, float(pos), left.ctypes.data, right.ctypes.data,
+              ctx.ctypes.data)
+        fragment = (prim[:3].astype(np.float64), prim[4:7].astype(np.float64))
+        for side, keep_below in ((left, True), (right, False)):
+            box_lo, box_hi = side[:3].astype(np.float64), side[4:7].astype(np.float64)
+            assert (box_lo <= box_hi).all(), (trial, side)
+            # inside the fragment's box, and on its own side of the plane
+            assert (box_lo >= fragment[0] - eps).all() and (box_hi <= fragment[1] + eps).all()
+            assert (box_hi[dim] <= pos + eps) if keep_below else (box_lo[dim] >= pos - eps)
+            part = _clipped_bounds(triangle, dim, float(pos), keep_below)
+            if part is None:
+                continue
+            want_lo = np.maximum(part.min(axis=0), fragment[0])
+            want_hi = np.minimum(part.max(axis=0), fragment[1])
+            if (want_lo > want_hi).any():
+                continue  # the triangle's part lies outside this fragment
+            # the box holds the clipped part, and is no larger than it (float32 rounding)
+            np.testing.assert_allclose(box_lo, want_lo, atol=eps, err_msg=str(trial))
+            np.testing.assert_allclose(box_hi, want_hi, atol=eps, err_msg=str(trial))
+
+
 @pytest.mark.parametrize("quality", [1, 2, 3])
 def test_branching_factor_sets_the_node_width(bunny, quality):
     depths = []

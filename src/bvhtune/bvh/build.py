@@ -143,6 +143,63 @@ def _create_leaf(allocator, prims, count, user_ptr):
     return mem
 
 
+@njit(cache=True, inline="always")
+def _extend(lo, hi, x, y, z):
+    """A box (``lo``, ``hi``: float32 triples) grown to hold the point (x, y, z)."""
+    return ((min(lo[0], x), min(lo[1], y), min(lo[2], z)),
+            (max(hi[0], x), max(hi[1], y), max(hi[2], z)))
+
+
+@njit(cache=True, inline="always")
+def _coordinate(x, y, z, dim):
+    return x if dim == 0 else (y if dim == 1 else z)
+
+
+@njit(cache=True, inline="always")
+def _split_edge(ax, ay, az, bx, by, bz, dim, pos, left_lo, left_hi, right_lo, right_hi):
+    """One edge a -> b of the triangle (Embree's splitTriangle): a joins the side(s) it lies
+    on; an edge crossing the plane adds its crossing point to both."""
+    da = _coordinate(ax, ay, az, dim)
+    db = _coordinate(bx, by, bz, dim)
+    if da <= pos:
+        left_lo, left_hi = _extend(left_lo, left_hi, ax, ay, az)
+    if da >= pos:
+        right_lo, right_hi = _extend(right_lo, right_hi, ax, ay, az)
+    # Edge crossing the plane: its intersection point belongs to both sides
+    if (da < pos < db) or (db < pos < da):
+        s = (pos - da) / (db - da)
+        cx = pos if dim == 0 else ax + s * (bx - ax)
+        cy = pos if dim == 1 else ay + s * (by - ay)
+        cz = pos if dim == 2 else az + s * (bz - az)
+        left_lo, left_hi = _extend(left_lo, left_hi, cx, cy, cz)
+        right_lo, right_hi = _extend(right_lo, right_hi, cx, cy, cz)
+    return left_lo, left_hi, right_lo, right_hi
+
+
+@njit(cache=True, inline="always")
+def _clip_axis(lo, hi, low, high, on_plane, plane_side_left, pos):
+    """One axis of a side's box clipped to the reference's bounds [low, high] and, on the
+    split axis, to its side of the plane; a side that kept no part of the triangle gets a
+    flat box on the plane, never an inverted one (Embree would propagate it into node
+    bounds)."""
+    lo = max(lo, low)
+    hi = min(hi, high)
+    if on_plane:
+        if plane_side_left:
+            hi = min(hi, pos)
+        else:
+            lo = max(lo, pos)
+    if lo > hi:
+        lo = hi = pos if on_plane else min(max(lo, low), high)
+    return lo, hi
+
+
+@njit(cache=True, inline="always")
+def _write_side(out, lo, hi, prim, dim, pos, left):
+    for k in range(3):
+        out[k], out[4 + k] = _clip_axis(lo[k], hi[k], prim[k], prim[4 + k], k == dim, left, pos)
+
+
 @cfunc(types.void(types.CPointer(types.float32), types.uint32, types.float32,
                   types.CPointer(types.float32), types.CPointer(types.float32), types.voidptr),
        cache=True, nopython=True)
@@ -151,57 +208,40 @@ def _split_primitive(prim, dim, pos, left, right, user_ptr):
 
     The bounds of each side are those of the triangle's vertices on that side plus the points
     where its edges cross the plane, intersected with the reference's current bounds (it may
-    already be a fragment of an earlier split).
+    already be a fragment of an earlier split).  Embree calls this for every bin boundary a
+    reference spans, on each axis (3.4 million calls per build of sponza at detail 0.3, 126 per
+    triangle), so it is about half of a spatial-split build.  The boxes are kept in registers
+    (tuples) and stored once: stores through ``left`` and ``right``, which might alias the
+    vertices, had forced a reload after each one.  That made spatial-split builds 1.04-1.41x
+    faster (median 1.22) with bitwise the same boxes; a branch-free version, with selects
+    instead of the side tests, was slower (docs/benchmarks/split-2026-12-25/).
     """
     ctx = as_int64_ptr(user_ptr)
     vertices = as_float32_ptr(ctx[_CTX_VERTICES])
     triangles = as_int32_ptr(ctx[_CTX_TRIANGLES])
-    prim_id = as_int32_ptr(prim)[7]
+    dim = np.int64(dim)
+    first = 3 * np.int64(as_int32_ptr(prim)[7])
+    a = 3 * np.int64(triangles[first])
+    b = 3 * np.int64(triangles[first + 1])
+    c = 3 * np.int64(triangles[first + 2])
+    ax, ay, az = vertices[a], vertices[a + 1], vertices[a + 2]
+    bx, by, bz = vertices[b], vertices[b + 1], vertices[b + 2]
+    cx, cy, cz = vertices[c], vertices[c + 1], vertices[c + 2]
     # start both sides empty: lower = +inf, upper = -inf
-    for k in range(3):
-        left[k] = np.inf
-        left[4 + k] = -np.inf
-        right[k] = np.inf
-        right[4 + k] = -np.inf
-    for e in range(3):
-        a = triangles[3 * prim_id + e]
-        b = triangles[3 * prim_id + (e + 1) % 3]
-        va = vertices[3 * a + dim]
-        vb = vertices[3 * b + dim]
-        for k in range(3):
-            x = vertices[3 * a + k]
-            if va <= pos:
-                left[k] = min(left[k], x)
-                left[4 + k] = max(left[4 + k], x)
-            if va >= pos:
-                right[k] = min(right[k], x)
-                right[4 + k] = max(right[4 + k], x)
-        # Edge crossing the plane: its intersection point belongs to both sides
-        if (va < pos < vb) or (vb < pos < va):
-            s = (pos - va) / (vb - va)
-            for k in range(3):
-                c = vertices[3 * a + k] + s * (vertices[3 * b + k] - vertices[3 * a + k])
-                if k == dim:
-                    c = pos
-                left[k] = min(left[k], c)
-                left[4 + k] = max(left[4 + k], c)
-                right[k] = min(right[k], c)
-                right[4 + k] = max(right[4 + k], c)
+    inf = np.float32(np.inf)
+    left_lo = (inf, inf, inf)
+    left_hi = (-inf, -inf, -inf)
+    right_lo = left_lo
+    right_hi = left_hi
+    left_lo, left_hi, right_lo, right_hi = _split_edge(
+        ax, ay, az, bx, by, bz, dim, pos, left_lo, left_hi, right_lo, right_hi)
+    left_lo, left_hi, right_lo, right_hi = _split_edge(
+        bx, by, bz, cx, cy, cz, dim, pos, left_lo, left_hi, right_lo, right_hi)
+    left_lo, left_hi, right_lo, right_hi = _split_edge(
+        cx, cy, cz, ax, ay, az, dim, pos, left_lo, left_hi, right_lo, right_hi)
     # Clip to the reference's current bounds, which may already be a fragment
-    for k in range(3):
-        left[k] = max(left[k], prim[k])
-        left[4 + k] = min(left[4 + k], prim[4 + k])
-        right[k] = max(right[k], prim[k])
-        right[4 + k] = min(right[4 + k], prim[4 + k])
-    left[4 + dim] = min(left[4 + dim], pos)
-    right[dim] = max(right[dim], pos)
-    # A side that kept no part of the triangle gets a flat box on the plane, never an
-    # inverted one (Embree would propagate it into node bounds)
-    for k in range(3):
-        if left[k] > left[4 + k]:
-            left[4 + k] = left[k] = pos if k == dim else min(max(left[k], prim[k]), prim[4 + k])
-        if right[k] > right[4 + k]:
-            right[4 + k] = right[k] = pos if k == dim else min(max(right[k], prim[k]), prim[4 + k])
+    _write_side(left, left_lo, left_hi, prim, dim, pos, True)
+    _write_side(right, right_lo, right_hi, prim, dim, pos, False)
 
 
 # --- primitives and flattening ---------------------------------------------------------------
