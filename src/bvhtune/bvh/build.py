@@ -462,15 +462,6 @@ def _callback_addresses():
     return _CALLBACKS
 
 
-def _aligned_zeros(shape, dtype, align=64):
-    """Zeroed array whose data pointer is aligned to ``align`` bytes (RTC_ALIGN(32))."""
-    dtype = np.dtype(dtype)
-    nbytes = int(np.prod(shape)) * dtype.itemsize
-    raw = np.zeros(nbytes + align, np.uint8)
-    start = (-raw.ctypes.data) % align
-    return raw[start:start + nbytes].view(dtype).reshape(shape)
-
-
 def _check_mesh(vertices, triangles):
     vertices = np.ascontiguousarray(vertices, dtype=np.float32)
     triangles = np.ascontiguousarray(triangles, dtype=np.int32)
@@ -532,7 +523,10 @@ def build_bvh(vertices, triangles, config: BuildConfig = RECOMMENDED, threads: i
 
     device = get_device(threads)
     lib = device.lib
-    prims = _aligned_zeros((capacity, 8), np.float32)
+    # RTC_ALIGN(32) primitives; every word of the first n is written, the spare capacity
+    # (Embree's room for split fragments) is zeroed
+    prims = aligned_empty((capacity, 8), np.float32)
+    prims[n:] = 0
     _fill_build_primitives(vertices, triangles, prims, prims.view(np.int32))
     root_bounds = _root_bounds(prims, n)
 
