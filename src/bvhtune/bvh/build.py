@@ -152,6 +152,7 @@ def _extend(lo, hi, x, y, z):
 
 @njit(cache=True, inline="always")
 def _coordinate(x, y, z, dim):
+    """The point's coordinate on axis ``dim`` (0, 1, 2)."""
     return x if dim == 0 else (y if dim == 1 else z)
 
 
@@ -196,6 +197,8 @@ def _clip_axis(lo, hi, low, high, on_plane, plane_side_left, pos):
 
 @njit(cache=True, inline="always")
 def _write_side(out, lo, hi, prim, dim, pos, left):
+    """Store one side's box (RTCBounds: lower xyz, pad, upper xyz, pad) clipped by
+    ``_clip_axis``; the pad words are Embree's and stay untouched."""
     for k in range(3):
         out[k], out[4 + k] = _clip_axis(lo[k], hi[k], prim[k], prim[4 + k], k == dim, left, pos)
 
