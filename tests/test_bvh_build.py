@@ -349,3 +349,18 @@ def test_flattening_retries_with_exact_counts_when_a_bound_is_too_small(bunny, m
     monkeypatch.setattr(build_module, "_flatten", first_call_short)
     _fields_equal(build_bvh(*bunny[:2], config), expected)
     assert statuses == [1, 0]
+
+
+def test_leaves_beyond_the_leaf_codes_fields_are_refused():
+    """The one check both the builder's walk and ``leaf_codes`` use: a count or a start
+    that does not fit its field of the leaf code raises, naming both limits."""
+    from bvhtune.bvh.flat import LEAF_COUNT_BITS, check_leaf_encoding, leaf_codes
+
+    largest_count, largest_start = (1 << LEAF_COUNT_BITS) - 1, (1 << (31 - LEAF_COUNT_BITS)) - 1
+    check_leaf_encoding(largest_count, largest_start)  # the largest that fit
+    assert leaf_codes([largest_start], [largest_count])[0] < 0
+    for count, start in ((largest_count + 1, 0), (1, largest_start + 1)):
+        with pytest.raises(ValueError, match="too large or too many to encode"):
+            check_leaf_encoding(count, start)
+        with pytest.raises(ValueError, match="too large or too many to encode"):
+            leaf_codes([start], [count])

@@ -39,6 +39,7 @@ from .flat import (
     REF_ROW,
     FlatBVH,
     aligned_empty,
+    check_leaf_encoding,
     coordinate_bound,
     fill_blocks,
     leaf_codes,
@@ -624,13 +625,9 @@ def _flat_tree(root, capacity: int, config: BuildConfig):
     if depth > MAX_TREE_DEPTH:
         raise EmbreeBuildError(
             f"rtcBuildBVH returned a tree deeper than {MAX_TREE_DEPTH} levels", 0, config)
-    if n_leaves:  # the leaf codes' fields (leaf_codes' check; starts grow leaf by leaf)
-        last_start = (leaf_offset if config.compact else leaf_block)[n_leaves - 1]
-        if (leaf_count[:n_leaves].max() >= 1 << LEAF_COUNT_BITS
-                or last_start >= 1 << (31 - LEAF_COUNT_BITS)):
-            raise ValueError(f"leaves too large or too many to encode: at most "
-                             f"{(1 << LEAF_COUNT_BITS) - 1} triangles and "
-                             f"{1 << (31 - LEAF_COUNT_BITS)} blocks")
+    if n_leaves:  # the leaf codes' fields (starts grow leaf by leaf: the last is the largest)
+        check_leaf_encoding(int(leaf_count[:n_leaves].max()),
+                            int((leaf_offset if config.compact else leaf_block)[n_leaves - 1]))
     return (nodes[:n_inner], leaf_offset[:n_leaves], leaf_count[:n_leaves],
             leaf_block[:n_leaves], prim_ref[:n_refs], n_blocks)
 

@@ -51,7 +51,7 @@ from . import cache_lock  # noqa: F401  (numba's cache writes serialised across 
 
 __all__ = ["FlatBVH", "bvh_stats", "bvh_nbytes", "leaf_of", "leaf_codes", "node_dtype", "pack_nodes",
            "pack_blocks", "fill_blocks", "block_starts", "aligned_empty", "root_record",
-           "coordinate_bound",
+           "coordinate_bound", "check_leaf_encoding",
            "NODE_ROWS", "REF_ROW", "CODE_ROW", "LEAF_COUNT_BITS"]
 
 #: 32-bit words per lane of a node record: 6 bound planes, the child reference, padding
@@ -124,15 +124,21 @@ def pack_nodes(child_bounds: np.ndarray, child_ref: np.ndarray) -> np.ndarray:
     return nodes
 
 
+def check_leaf_encoding(largest_count: int, largest_start: int) -> None:
+    """Raise ValueError unless leaves of up to ``largest_count`` triangles starting at up to
+    ``largest_start`` fit the leaf code's two fields."""
+    if largest_count >= 1 << LEAF_COUNT_BITS or largest_start >= 1 << (31 - LEAF_COUNT_BITS):
+        raise ValueError(f"leaves too large or too many to encode: at most "
+                         f"{(1 << LEAF_COUNT_BITS) - 1} triangles and "
+                         f"{1 << (31 - LEAF_COUNT_BITS)} blocks")
+
+
 def leaf_codes(leaf_start, leaf_count) -> np.ndarray:
     """The kernels' reference of every leaf: ``-1 - (start << LEAF_COUNT_BITS | count)``."""
     start = np.asarray(leaf_start, np.int64)
     count = np.asarray(leaf_count, np.int64)
-    if len(count) and (count.max() >= 1 << LEAF_COUNT_BITS or
-                       start.max() >= 1 << (31 - LEAF_COUNT_BITS)):
-        raise ValueError(f"leaves too large or too many to encode: at most "
-                         f"{(1 << LEAF_COUNT_BITS) - 1} triangles and "
-                         f"{1 << (31 - LEAF_COUNT_BITS)} blocks")
+    if len(count):
+        check_leaf_encoding(int(count.max()), int(start.max()))
     return (-1 - ((start << LEAF_COUNT_BITS) | count)).astype(np.int32)
 
 
