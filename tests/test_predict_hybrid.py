@@ -107,6 +107,33 @@ def test_mode_choice_is_seeded_and_has_probability_epsilon():
     assert 120 - 46 <= explored <= 120 + 46
 
 
+def test_a_given_search_seed_runs_that_search_and_leaves_the_mode_draws_alone():
+    from bvhtune.tune.nelder_mead import NelderMeadTuner
+
+    def run(seeds):
+        tuner = HybridTuner(epsilon=0.5, search_iterations=6, random_state=4,
+                            rbf=RBFGreedyGQ(n_features=5, random_state=0))
+        return [tuner.step(s, _cost(s), search_seed=g) for s, g in zip(_states(12), seeds)]
+
+    drawn = run([None] * 12)
+    given = np.random.SeedSequence(9, spawn_key=(2,))
+    mine = run([given] * 12)
+    assert [r.mode for r in mine] == [r.mode for r in drawn]  # the same ε-greedy draws
+    explored = [r for r in mine if r.mode == "explore"]
+    assert len(explored) >= 2
+    # six asks are the start and five simplex vertices, whatever the values told: each
+    # exploration asks for those of the given seed (used again and again, unchanged)
+    search = NelderMeadTuner(seed=np.random.SeedSequence(9, spawn_key=(2,)))
+    expected = []
+    for _ in range(6):
+        expected.append(search.ask())
+        search.tell(1.0)
+    for record in explored:
+        assert record.search_seed is given and record.configs == expected
+    assert all(isinstance(r.search_seed, int) for r in drawn if r.mode == "explore")
+    assert [r.configs for r in drawn if r.mode == "explore"][0] != expected
+
+
 def test_infeasible_configurations_do_not_stop_the_tuner():
     def measure(config):
         if config.maxDepth < 32:

@@ -30,11 +30,11 @@ from bvhtune.evaluate.tradeoff.repeats import (
     top_configurations,
 )
 from bvhtune.scene import camera_path, load_scene, write_cameras
-from bvhtune.tune.baseline import run_baseline
+from bvhtune.tune.baseline import camera_seed, run_baseline, trace_search_seeds
 from bvhtune.tune.nelder_mead import NelderMeadTuner
 from bvhtune.tune.objectives import objective_value
 from bvhtune.tune.space import config_key
-from bvhtune.tune.store import MeasurementSettings
+from bvhtune.tune.store import MeasurementSettings, iter_trace_files
 
 SCENES = ("CornellBox-Original", "CornellBox-Sphere")
 N_CAMERAS = 4
@@ -128,6 +128,58 @@ def test_an_exploration_is_charged_its_searchs_frames(hybrid, baseline):
     assert row["kept_config_key"] == config_key(search.best_config)
     # the search starts at the recommended configuration, so it keeps nothing worse
     assert row["kept_value"] <= row["recommended_time"] / ITERATIONS
+
+
+def test_explorations_given_the_baseline_seeds_repeat_the_baseline_searches(baseline, hybrid):
+    """Common random numbers with pure search: an exploration runs the camera's baseline
+    search again (same seed, same start, values from the cache), so it costs exactly the
+    search's time and keeps its best; ε = 1 is pure search.  The choices between the modes
+    are the tuner's own draws, the same as without the seeds."""
+    seeds = trace_search_seeds(iter_trace_files(baseline.out / "traces"))
+    assert len(seeds) == len(SCENES) * N_CAMERAS * 2  # two objectives
+    for (scene, objective, camera), seed in seeds.items():
+        expected = camera_seed(0, camera)
+        assert (seed.entropy, seed.spawn_key) == (expected.entropy, expected.spawn_key)
+    measure = _measure(baseline, "test-crn")
+    try:
+        crn = run_hybrid_paths(baseline.traces, baseline.recommended, measure,
+                               objectives=["render_cost"], epsilons=[0.5, 1.0], runs=1,
+                               seed=3, rbf_params=SMALL_RBF, search_seeds=seeds)
+    finally:
+        measure.close()
+    t = crn.table
+    explored = t[t["mode"] == "explore"]
+    assert len(explored) and (explored["search"] == "baseline").all()
+    assert explored["search_seed"].isna().all() and t.loc[t["mode"] == "exploit", "search"].isna().all()
+    assert (explored["hybrid_time"] == explored["search_time"]).all()
+    assert (explored["kept_value"] == explored["roofline_value"]).all()
+    assert (explored["rendered"] == 0).all()  # the baseline measured every configuration
+    ones = t[t["epsilon"] == 1.0]
+    assert (ones["path_hybrid_time"] == ones["path_search_time"]).all()
+    key = ["scene", "start", "predictor", "epsilon", "camera"]
+    mine, drawn = t.set_index(key).sort_index(), hybrid.table.set_index(key).sort_index()
+    assert (mine["mode"] == drawn["mode"]).all()
+    assert set(drawn.loc[drawn["mode"] == "explore", "search"]) == {"drawn"}
+    # exploitation alone (ε = 0) never searches: the same run either way
+    pd.testing.assert_frame_equal(
+        t[t["epsilon"] == 0.0].drop(columns="rendered").reset_index(drop=True),
+        hybrid.table[hybrid.table["epsilon"] == 0.0].drop(columns="rendered")
+        .reset_index(drop=True))
+
+
+def test_search_seeds_skip_reduced_searches_and_name_a_bad_seed(baseline, tmp_path):
+    path = next(iter(iter_trace_files(baseline.out / "traces")))
+    document = json.loads(path.read_text())
+    reduced = dict(document, run={**document["run"], "parameters": ["quality"], "k": 1})
+    (tmp_path / "reduced.json").write_text(json.dumps(reduced))
+    assert trace_search_seeds([tmp_path / "reduced.json"]) == {}
+    other = dict(document, run={**document["run"], "start": {"quality": 1}})
+    (tmp_path / "other.json").write_text(json.dumps(other))
+    assert trace_search_seeds([tmp_path / "other.json"]) == {}
+    bad = dict(document, run={**document["run"], "seed": "zero"})
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    with pytest.raises(ValueError, match=r"bad\.json: run\.seed 'zero'"):
+        trace_search_seeds([tmp_path / "bad.json"])
 
 
 def test_empty_models_exploit_the_recommended_configuration(hybrid):
@@ -366,6 +418,11 @@ def test_tradeoff_commands_end_to_end(baseline, tmp_path, capsys):
                  "2", "--out", str(out / "t"), "--drift", str(out / "drift" / "repeats.csv"),
                  "--drift-repeats", "1"]) == 0
     t = out / "t"
+    # the command's explorations repeat the baseline searches: ε = 1 is pure search
+    run = pd.read_csv(t / "hybrid_run.csv")
+    ones = run[run["epsilon"] == 1.0]
+    assert len(ones) and set(ones["search"]) == {"baseline"}
+    assert (ones["hybrid_time"] == ones["search_time"]).all()
     # issue 15: each measuring study's drift (a study that rendered nothing has none)
     for name, job in (("evaluate", "evaluate"), ("hybrid", "tradeoff_hybrid_run"),
                       ("model_size", "tradeoff_model_size"), ("repeats", "tradeoff_repeats")):

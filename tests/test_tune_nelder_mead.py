@@ -92,6 +92,20 @@ def test_same_iterates_as_scipy_from_the_tuner_simplex():
     assert all(np.array_equal(a, b) for a, b in zip(got, expected))
 
 
+def test_a_seed_sequence_gives_the_same_simplex_every_time():
+    """scipy's Latin hypercube spawns from its generator's seed sequence: the caller's own
+    object must not change, or a second search from it would start elsewhere."""
+    from scipy.stats import qmc
+
+    seed = np.random.SeedSequence(0, spawn_key=(5,))
+    first = initial_simplex(RECOMMENDED, seed)
+    assert seed.n_children_spawned == 0
+    assert np.array_equal(initial_simplex(RECOMMENDED, seed), first)
+    # the same draw as scipy's from a fresh sequence (what the baselines' traces hold)
+    fresh = np.random.default_rng(np.random.SeedSequence(0, spawn_key=(5,)))
+    assert np.array_equal(first[1:], qmc.LatinHypercube(d=11, rng=fresh).random(11))
+
+
 def test_same_iterates_as_scipy_with_tolerances():
     simplex = np.random.default_rng(11).random((5, 4))
     expected, result = scipy_evaluations(shifted_quadratic, simplex, 2000, xatol=1e-2, fatol=1e-2)

@@ -285,8 +285,13 @@ def _reduced_tables(paths):
 def run_hybrid(args) -> int:
     from bvhtune.evaluate.tradeoff.hybrid_run import run_hybrid_paths, summarise_hybrid_run
 
+    from bvhtune.tune.baseline import trace_search_seeds
+    from bvhtune.tune.store import iter_trace_files
+
     rbf_params = arguments.rbf_params(args)
     traces, recommended, settings = _load(args)
+    # explorations repeat the cameras' baseline searches (common random numbers)
+    search_seeds = trace_search_seeds(iter_trace_files(args.traces))
     drift = traces_drift(args, settings, traces)
     measure = _cached_measure(args, settings, drift)
     environment_before = _environment()
@@ -295,7 +300,7 @@ def run_hybrid(args) -> int:
                                   scenes=args.scenes, epsilons=args.epsilons,
                                   predictors=args.predictors, starts=args.starts,
                                   runs=args.runs, seed=args.seed, rbf_params=rbf_params,
-                                  progress=_say)
+                                  search_seeds=search_seeds, progress=_say)
     finally:
         measure.close()
     _write_drift(args, drift)

@@ -59,7 +59,9 @@ class HybridStep:
     values: list[float] = field(default_factory=list)  # NaN where infeasible
     chosen: BuildConfig = RECOMMENDED
     chosen_value: float = math.nan
-    search_seed: int | None = None
+    #: the exploration's search seed: the one the tuner drew (int), or the one the caller
+    #: gave :meth:`HybridTuner.step`; None when exploiting
+    search_seed: int | np.random.SeedSequence | None = None
 
 
 def _measure_once(measure: Callable[[BuildConfig], float | None], config: BuildConfig) -> float:
@@ -92,7 +94,8 @@ class HybridTuner:
         A fitted table to warm-start from (its ``table_`` must hold unit-cube
         configurations); starts empty when None.
     random_state : int or None
-        Seeds the ε-greedy draws and the Latin hypercube of every search.
+        Seeds the ε-greedy draws and the Latin hypercube of every search (unless
+        :meth:`step` is given the search's seed).
 
     Attributes
     ----------
@@ -139,19 +142,26 @@ class HybridTuner:
             return RECOMMENDED
         return decode(self.rbf.predict(state)[0])
 
-    def step(self, state, measure: Callable[[BuildConfig], float | None]) -> HybridStep:
-        """Handle one change of state: explore with probability ε, else exploit."""
+    def step(self, state, measure: Callable[[BuildConfig], float | None], *,
+             search_seed: int | np.random.SeedSequence | None = None) -> HybridStep:
+        """Handle one change of state: explore with probability ε, else exploit.
+
+        ``search_seed``: the seed of this state's search if it explores (default: one drawn
+        from ``random_state``).  The draw is made either way, so the sequence of choices
+        between the modes does not depend on it.
+        """
         state = as_finite_matrix(state, "state")[0]
         explore = bool(self._rng.random() < self.epsilon)
         if explore:
-            record = self._explore(state, measure)
+            record = self._explore(state, measure, search_seed)
         else:
             record = self._exploit(state, measure)
         self.steps_.append(record)
         return record
 
-    def _explore(self, state: np.ndarray, measure) -> HybridStep:
-        seed = int(self._rng.integers(2**31 - 1))
+    def _explore(self, state: np.ndarray, measure, search_seed=None) -> HybridStep:
+        drawn = int(self._rng.integers(2**31 - 1))  # either way: the stream stays the same
+        seed = drawn if search_seed is None else search_seed
         search = NelderMeadTuner(seed=seed)
         record = HybridStep(len(self.steps_), "explore", search_seed=seed)
         for _ in range(self.search_iterations):

@@ -70,6 +70,7 @@ __all__ = [
     "trace_columns",
     "collect_traces",
     "trace_tables",
+    "trace_search_seeds",
 ]
 
 #: §5.2.1: "the classic Nelder-Mead tuner for 80 iterations"
@@ -301,6 +302,17 @@ def _seed_repr(seed) -> Any:
     return seed if seed is None else int(seed)
 
 
+def _seed_of(value: Any, path) -> int | np.random.SeedSequence:
+    """The seed a trace's ``run.seed`` records (the inverse of ``_seed_repr``)."""
+    if isinstance(value, dict) and set(value) == {"entropy", "spawn_key"}:
+        return np.random.SeedSequence(int(value["entropy"]),
+                                      spawn_key=tuple(int(k) for k in value["spawn_key"]))
+    if isinstance(value, int) and not isinstance(value, bool):
+        return value
+    raise TraceFileError(f"{path}: run.seed {value!r} is neither an integer nor "
+                         "{entropy, spawn_key}")
+
+
 # -- whole scenes ---------------------------------------------------------------------------
 def trace_path(out: str | os.PathLike, scene: str, objective: str, camera: int) -> Path:
     """``<out>/traces/<scene>/<objective>/camera_<KKKK>.json``"""
@@ -511,6 +523,33 @@ def trace_tables(paths: Iterable[str | os.PathLike]) -> tuple[pd.DataFrame, pd.D
             iteration_rows.append({**row, **indicators})
         recommended_rows.append({**trace["recommended"], **indicators})
     return _frame(iteration_rows, columns), _frame(recommended_rows, columns)
+
+
+def trace_search_seeds(paths: Iterable[str | os.PathLike]
+                       ) -> dict[tuple[str, str, int], int | np.random.SeedSequence]:
+    """The seed of every full search in ``paths``: ``(scene, objective, camera) -> seed``.
+
+    ``NelderMeadTuner(seed=seed)`` then asks for the search's configurations in its order
+    (told the same values).  Only searches over all eleven parameters from the recommended
+    configuration are listed (every :func:`run_baseline`'s); searches over a few
+    parameters (``run.parameters``) or from another start are skipped.
+    """
+    recommended = config_key(RECOMMENDED)
+    seeds: dict[tuple[str, str, int], int | np.random.SeedSequence] = {}
+    for path in paths:
+        trace = read_trace(path)
+        run = trace["run"]
+        if "parameters" in run:
+            continue
+        try:
+            start = config_key(canonicalise(BuildConfig.from_dict(run["start"])))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise TraceFileError(f"{path}: run.start is not a configuration ({exc})") from None
+        if start != recommended:
+            continue
+        key = (str(trace["scene"]), str(trace["objective"]), int(trace["camera"]))
+        seeds[key] = _seed_of(run.get("seed"), path)
+    return seeds
 
 
 def _frame(rows: list[dict], columns: list[str]) -> pd.DataFrame:

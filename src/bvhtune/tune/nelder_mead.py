@@ -53,6 +53,7 @@ __all__ = [
     "NelderMeadTuner",
     "Evaluation",
     "initial_simplex",
+    "simplex_generator",
 ]
 
 # Standard coefficients [NM65] (scipy's non-adaptive values).
@@ -282,6 +283,18 @@ class NelderMead:
             yield best.copy()
 
 
+def simplex_generator(seed) -> np.random.Generator:
+    """``np.random.default_rng(seed)``, but a :class:`~numpy.random.SeedSequence` is copied
+    first: ``qmc.LatinHypercube`` spawns children from its generator's seed sequence, which
+    would change the caller's, so that a second search from the same object would draw
+    another simplex.  The first draw is the same as without the copy."""
+    if isinstance(seed, np.random.SeedSequence):
+        seed = np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key,
+                                      pool_size=seed.pool_size,
+                                      n_children_spawned=seed.n_children_spawned)
+    return np.random.default_rng(seed)
+
+
 def initial_simplex(
     start: BuildConfig = RECOMMENDED,
     seed: int | np.random.SeedSequence | np.random.Generator | None = 0,
@@ -294,7 +307,7 @@ def initial_simplex(
     """
     from scipy.stats import qmc  # ~0.7 s of import: paid by a search, not by trace readers
 
-    rng = np.random.default_rng(seed)
+    rng = simplex_generator(seed)
     lhs = qmc.LatinHypercube(d=DIMENSION, rng=rng).random(DIMENSION)
     return np.vstack([encode(start)[None, :], lhs])
 

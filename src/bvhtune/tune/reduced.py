@@ -46,7 +46,7 @@ from bvhtune.tune.baseline import (
     search_camera,
     trace_tables,
 )
-from bvhtune.tune.nelder_mead import NelderMead, NelderMeadTuner
+from bvhtune.tune.nelder_mead import NelderMead, NelderMeadTuner, simplex_generator
 from bvhtune.tune.space import canonicalise, decode, encode
 from bvhtune.tune.store import (MeasurementSettings, MeasurementStore, TraceFileError,
                                 read_trace, write_trace)
@@ -117,7 +117,7 @@ class ReducedTuner(NelderMeadTuner):
         # (identical to it when every axis is free)
         from scipy.stats import qmc  # as initial_simplex: imported when a search starts
 
-        lhs = qmc.LatinHypercube(d=k, rng=np.random.default_rng(seed)).random(k)
+        lhs = qmc.LatinHypercube(d=k, rng=simplex_generator(seed)).random(k)
         simplex = np.vstack([self._base[self.axes][None, :], lhs])
         self.search = NelderMead(simplex, lower=0.0, upper=1.0, xatol=xatol, fatol=fatol,
                                  penalty=penalty)

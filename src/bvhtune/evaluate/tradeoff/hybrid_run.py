@@ -31,14 +31,20 @@ the sum of its N frame times, an exploitation ``N · t_p``; an infeasible frame 
   (exploitation in isolation; ε = 0 is always run for this).
 
 **Common random numbers.**  For one scene, ε and run, every start and predictor gets the
-same ``random_state``: the tuner draws its explore/exploit choices and its searches' seeds
-from it in the same order whatever the models say, so all of them explore the same cameras
-with the same searches (which also makes the explorations cache hits after the first), and
-their differences are the models' alone.
+same ``random_state``: the tuner draws its explore/exploit choices from it in the same
+order whatever the models say, so all of them explore the same cameras, and their
+differences are the models' alone.  An exploration runs the camera's baseline search
+again when ``search_seeds`` gives its seed (the CLI reads them from the trace files): the
+same seed and start, so the same Nelder–Mead search, measured from the cache.  Then an
+exploration costs exactly the camera's ``search_time`` (without ``remeasure_repeats``),
+ε = 1 reproduces pure search, and the hybrid differs from pure search only on the cameras
+it exploits.  Without a camera's seed the search uses one the tuner draws
+(``search_seed``, from ``random_state``): the same for every start and predictor.
 
 **The table** (:data:`HYBRID_RUN_COLUMNS`) has one row per objective, scene, start,
-predictor, ε, run and camera: the ``mode``, the exploration's ``search_seed`` (its
-Nelder–Mead search can be replayed from it), ``configs_measured`` / ``distinct_configs`` /
+predictor, ε, run and camera: the ``mode``, where the exploration's seed came from
+(``search``: ``baseline`` or ``drawn``) and the drawn ``search_seed`` (a search can be
+replayed from either), ``configs_measured`` / ``distinct_configs`` /
 ``rendered`` (measurements the tuner asked for, distinct configurations among them, and how
 many were not in the cache), ``kept_value`` and ``kept_config_key`` (the configuration kept
 for the camera), ``hybrid_time``, ``recommended_time``, ``search_time``,
@@ -72,7 +78,7 @@ STARTS = ("empty", "warm")
 #: columns of the per-camera table, in order
 HYBRID_RUN_COLUMNS = (
     "objective", "scene", "start", "predictor", "epsilon", "run", "random_state",
-    "path_position", "camera", "mode", "search_seed", "n_frames", "configs_measured", "distinct_configs",
+    "path_position", "camera", "mode", "search", "search_seed", "n_frames", "configs_measured", "distinct_configs",
     "rendered", "infeasible", "kept_config_key", "kept_value", "hybrid_time",
     "recommended_time", "search_time", "roofline_value", "extrapolated_time",
     "path_hybrid_time", "path_recommended_time", "path_search_time",
@@ -150,6 +156,7 @@ def run_hybrid_paths(traces: pd.DataFrame, recommended: pd.DataFrame, measure: M
                      predictors: Sequence[str] = PREDICTORS,
                      starts: Sequence[str] = STARTS, runs: int = 1, seed: int = 0,
                      rbf_params: Mapping[str, Any] | None = None,
+                     search_seeds: Mapping[tuple[str, str, int], Any] | None = None,
                      progress: Callable[[str], None] | None = None) -> HybridRunResult:
     """Run the hybrid tuner along every selected scene's camera path (module docstring).
 
@@ -157,7 +164,10 @@ def run_hybrid_paths(traces: pd.DataFrame, recommended: pd.DataFrame, measure: M
     baselines: states, N, T, t_rec, and the warm start's training data).  ``scenes``
     defaults to all scenes in the traces; the warm start needs at least one other scene.
     ``rbf_params`` are :class:`~bvhtune.predict.rbf.RBFGreedyGQ` keyword arguments (its
-    ``random_state`` defaults to ``seed``).
+    ``random_state`` defaults to ``seed``).  ``search_seeds`` maps ``(scene, objective,
+    camera)`` to the seed of the camera's baseline search
+    (:func:`bvhtune.tune.baseline.trace_search_seeds`); an exploration of a listed camera
+    repeats that search (module docstring).
     """
     # the tuner and its models import scikit-learn: not at module level, where the frontier
     # and the figures import this module's definitions
@@ -200,6 +210,7 @@ def run_hybrid_paths(traces: pd.DataFrame, recommended: pd.DataFrame, measure: M
     if "warm" in starts and len(present) < 2:
         raise ValueError("the warm start learns from the other scenes' baselines, but the "
                          f"traces hold only scene {present}")
+    search_seeds = dict(search_seeds or {})
     rbf_params = {"random_state": int(seed), **dict(rbf_params or {})}
     try:
         RBFGreedyGQ(**rbf_params)._check_parameters()
@@ -268,8 +279,9 @@ def run_hybrid_paths(traces: pd.DataFrame, recommended: pd.DataFrame, measure: M
                                     calls[0] += 1
                                     return objective_value(objective, measure(scene, camera, config))
 
+                                given = search_seeds.get((scene, objective, camera))
                                 step = tuner.step(state_of.loc[(scene, camera)].to_numpy(
-                                    dtype=np.float64), value_of)
+                                    dtype=np.float64), value_of, search_seed=given)
                                 n_measurements += calls[0]
                                 after = getattr(measure, "n_rendered", None)
                                 t_rec, search_time, roof = baseline[camera]
@@ -287,7 +299,9 @@ def run_hybrid_paths(traces: pd.DataFrame, recommended: pd.DataFrame, measure: M
                                     "predictor": predictor, "epsilon": epsilon, "run": run,
                                     "random_state": random_state, "path_position": position,
                                     "camera": camera, "mode": step.mode,
-                                    "search_seed": step.search_seed,
+                                    "search": None if step.mode != "explore" else
+                                    "drawn" if given is None else "baseline",
+                                    "search_seed": step.search_seed if given is None else None,
                                     "n_frames": n_frames, "configs_measured": len(step.configs),
                                     "distinct_configs": len({config_key(c) for c in step.configs}),
                                     "rendered": None if before is None else after - before,
