@@ -6,7 +6,8 @@
 * ``bvhtune tradeoff hybrid-run --traces DIR --scene-path 'scenes/{scene}.yaml'
   --cameras-path 'results/{scene}/cameras.csv' [--cache DIR] [--objectives ...]
   [--scenes ...] [--epsilons ...] [--predictors nearest rbf] [--starts empty warm]
-  [--runs N] [--seed S] [RBF options] --out DIR`` — study 2 (renders what the cache lacks):
+  [--runs N] [--seed S] [RBF options] --out DIR`` — study 2 (renders what the cache lacks;
+  an exploration repeats the camera's baseline search, its seed read from the trace file):
   ``hybrid_run.csv``, ``hybrid_run_summary.csv``, ``hybrid_run.json``.
 * ``bvhtune tradeoff model-size --traces DIR --splits EVAL/splits.csv [--features 25 50 100
   200] [--table-fractions 0.125 0.25 0.5 1] [RBF options] ... --out DIR`` — study 3
@@ -126,7 +127,8 @@ def register(subparsers) -> None:
     h.add_argument("--starts", nargs="+", choices=STARTS, default=list(STARTS),
                    help="empty models, or warm-started from the other scenes' baselines")
     h.add_argument("--runs", type=arguments.positive_int, default=1, help="independent runs per ε")
-    h.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the runs")
+    h.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the runs' choices between the modes (an exploration "
+                        "searches with the camera's baseline seed, from its trace file)")
     arguments.add_rbf_arguments(h)
     h.add_argument("--out", required=True, type=Path, help="output directory")
     arguments.add_drift_arguments(h, "tradeoff_hybrid_run")
