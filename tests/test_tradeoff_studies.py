@@ -150,7 +150,8 @@ def test_explorations_given_the_baseline_seeds_repeat_the_baseline_searches(base
     t = crn.table
     explored = t[t["mode"] == "explore"]
     assert len(explored) and (explored["search"] == "baseline").all()
-    assert explored["search_seed"].isna().all() and t.loc[t["mode"] == "exploit", "search"].isna().all()
+    assert explored["search_seed"].isna().all()
+    assert t.loc[t["mode"] == "exploit", "search"].isna().all()
     assert (explored["hybrid_time"] == explored["search_time"]).all()
     assert (explored["kept_value"] == explored["roofline_value"]).all()
     assert (explored["rendered"] == 0).all()  # the baseline measured every configuration

@@ -127,8 +127,10 @@ def register(subparsers) -> None:
     h.add_argument("--starts", nargs="+", choices=STARTS, default=list(STARTS),
                    help="empty models, or warm-started from the other scenes' baselines")
     h.add_argument("--runs", type=arguments.positive_int, default=1, help="independent runs per ε")
-    h.add_argument("--seed", type=arguments.non_negative_int, default=0, help="seed of the runs (their choices between the modes, the RBF models; an "
-                        "exploration searches with the camera's baseline seed, from its trace file)")
+    h.add_argument("--seed", type=arguments.non_negative_int, default=0,
+                   help="seed of the runs (their choices between the modes, the RBF models; "
+                        "an exploration searches with the camera's baseline seed, from its "
+                        "trace file)")
     arguments.add_rbf_arguments(h)
     h.add_argument("--out", required=True, type=Path, help="output directory")
     arguments.add_drift_arguments(h, "tradeoff_hybrid_run")
@@ -286,7 +288,6 @@ def _reduced_tables(paths):
 
 def run_hybrid(args) -> int:
     from bvhtune.evaluate.tradeoff.hybrid_run import run_hybrid_paths, summarise_hybrid_run
-
     from bvhtune.tune.baseline import trace_search_seeds
     from bvhtune.tune.store import iter_trace_files
 

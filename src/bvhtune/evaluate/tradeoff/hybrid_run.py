@@ -78,8 +78,8 @@ STARTS = ("empty", "warm")
 #: columns of the per-camera table, in order
 HYBRID_RUN_COLUMNS = (
     "objective", "scene", "start", "predictor", "epsilon", "run", "random_state",
-    "path_position", "camera", "mode", "search", "search_seed", "n_frames", "configs_measured", "distinct_configs",
-    "rendered", "infeasible", "kept_config_key", "kept_value", "hybrid_time",
+    "path_position", "camera", "mode", "search", "search_seed", "n_frames", "configs_measured",
+    "distinct_configs", "rendered", "infeasible", "kept_config_key", "kept_value", "hybrid_time",
     "recommended_time", "search_time", "roofline_value", "extrapolated_time",
     "path_hybrid_time", "path_recommended_time", "path_search_time",
     "path_extrapolated_time",
