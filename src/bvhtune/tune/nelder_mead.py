@@ -53,7 +53,7 @@ __all__ = [
     "NelderMeadTuner",
     "Evaluation",
     "initial_simplex",
-    "simplex_generator",
+    "latin_hypercube",
 ]
 
 # Standard coefficients [NM65] (scipy's non-adaptive values).
@@ -283,16 +283,22 @@ class NelderMead:
             yield best.copy()
 
 
-def simplex_generator(seed) -> np.random.Generator:
-    """``np.random.default_rng(seed)``, but a :class:`~numpy.random.SeedSequence` is copied
-    first: ``qmc.LatinHypercube`` spawns children from its generator's seed sequence, which
-    would change the caller's, so that a second search from the same object would draw
-    another simplex.  The first draw is the same as without the copy."""
+def latin_hypercube(d: int, seed) -> np.ndarray:
+    """``d`` points of a ``d``-dimensional Latin hypercube ([MBC79],
+    ``scipy.stats.qmc.LatinHypercube``): one per stratum of every axis.
+
+    A :class:`~numpy.random.SeedSequence` ``seed`` is copied first: the sampler spawns
+    children from its generator's seed sequence, which would change the caller's, so that a
+    second search from the same object would draw other points.  The first draw is the same
+    as without the copy.
+    """
+    from scipy.stats import qmc  # ~0.7 s of import: paid by a search, not by trace readers
+
     if isinstance(seed, np.random.SeedSequence):
         seed = np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key,
                                       pool_size=seed.pool_size,
                                       n_children_spawned=seed.n_children_spawned)
-    return np.random.default_rng(seed)
+    return qmc.LatinHypercube(d=d, rng=np.random.default_rng(seed)).random(d)
 
 
 def initial_simplex(
@@ -301,15 +307,11 @@ def initial_simplex(
 ) -> np.ndarray:
     """The (12, 11) initial simplex: ``start`` encoded, then 11 Latin-hypercube points (§4).
 
-    The Latin hypercube ([MBC79], ``scipy.stats.qmc.LatinHypercube``) spreads the other
-    vertices over the whole unit cube, one per stratum of every axis, so the first
-    iterations explore every parameter range.
+    The Latin hypercube (:func:`latin_hypercube`) spreads the other vertices over the whole
+    unit cube, one per stratum of every axis, so the first iterations explore every
+    parameter range.
     """
-    from scipy.stats import qmc  # ~0.7 s of import: paid by a search, not by trace readers
-
-    rng = simplex_generator(seed)
-    lhs = qmc.LatinHypercube(d=DIMENSION, rng=rng).random(DIMENSION)
-    return np.vstack([encode(start)[None, :], lhs])
+    return np.vstack([encode(start)[None, :], latin_hypercube(DIMENSION, seed)])
 
 
 class NelderMeadTuner:

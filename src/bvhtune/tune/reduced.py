@@ -46,7 +46,7 @@ from bvhtune.tune.baseline import (
     search_camera,
     trace_tables,
 )
-from bvhtune.tune.nelder_mead import NelderMead, NelderMeadTuner, simplex_generator
+from bvhtune.tune.nelder_mead import NelderMead, NelderMeadTuner, latin_hypercube
 from bvhtune.tune.space import canonicalise, decode, encode
 from bvhtune.tune.store import (MeasurementSettings, MeasurementStore, TraceFileError,
                                 read_trace, write_trace)
@@ -113,12 +113,9 @@ class ReducedTuner(NelderMeadTuner):
         self.start = start
         self._base = encode(start)
         k = len(self.axes)
-        # as initial_simplex: start, then a Latin hypercube drawn from the same generator
-        # (identical to it when every axis is free)
-        from scipy.stats import qmc  # as initial_simplex: imported when a search starts
-
-        lhs = qmc.LatinHypercube(d=k, rng=simplex_generator(seed)).random(k)
-        simplex = np.vstack([self._base[self.axes][None, :], lhs])
+        # as initial_simplex: start, then a Latin hypercube from the same seed (identical
+        # to it when every axis is free)
+        simplex = np.vstack([self._base[self.axes][None, :], latin_hypercube(k, seed)])
         self.search = NelderMead(simplex, lower=0.0, upper=1.0, xatol=xatol, fatol=fatol,
                                  penalty=penalty)
 
