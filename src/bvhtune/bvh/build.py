@@ -28,6 +28,7 @@ import threading
 import numpy as np
 from numba import cfunc, njit, prange, types
 
+from .allocator import fix_malloc_thresholds
 from .config import MAX_LEAF_SIZE_LIMIT, RECOMMENDED, BuildConfig
 from .embree_api import RTCBuildArguments, get_device, thread_local_alloc_address
 from .errors import EmbreeBuildError
@@ -55,6 +56,10 @@ from .pointers import (
 )
 
 __all__ = ["build_bvh", "MAX_TREE_DEPTH", "SPATIAL_SPLIT_CAPACITY"]
+
+# every process that builds measures in malloc's steady state from its first build
+# (bvhtune.bvh.allocator: before, a job's early builds paid page faults its late ones did not)
+fix_malloc_thresholds()
 
 #: deepest tree the traversal stack is sized for (Table 1's maxDepth range ends here)
 MAX_TREE_DEPTH = 64
