@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -126,8 +127,15 @@ def test_summary_sections(run):
     text = "\n".join(drift_section(drift))
     assert "| confirm_CornellBox-Sphere | render_cost |" in text
     assert "0 of 4 rows are flagged" in text
+    assert "ended faster" not in text  # render_cost: ratio 1 by construction, no direction
     flagged = drift.assign(ratio=1.5, exceeds_spread=True)
     assert "**yes**" in "\n".join(drift_section(flagged))
+    timed = drift.assign(objective="render_time", ratio=np.resize([0.5, 2.0, 0.8], len(drift)))
+    line = [x for x in drift_section(timed) if x.startswith("- render_time")]
+    faster = int((timed["ratio"] < 1).sum())
+    geo = float(np.exp(np.log(timed["ratio"]).mean()))
+    assert line == [f"- render_time: {faster} of {len(timed)} jobs ended faster than they "
+                    f"started; geometric mean of end / start {geo:.3f}."]
     assert "No timing job" in drift_section(None)[2]
     # without the confirmation: the tune jobs' own tables, with nothing to flag against
     own = pd.read_csv(run / "drift" / f"tune_{SCENES[0]}.csv")

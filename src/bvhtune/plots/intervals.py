@@ -231,7 +231,24 @@ def drift_section(drift: pd.DataFrame) -> list[str]:
             "comparable across the job.")
     text += (f" {n} of {len(drift)} rows are flagged." if flagged else
              " Without the confirmation there is no spread to compare with.")
-    return ["## Drift", "", text, "", *lines, ""]
+    return ["## Drift", "", text, "", *_drift_direction(drift), *lines, ""]
+
+
+def _drift_direction(drift: pd.DataFrame) -> list[str]:
+    """Per timed objective: how many jobs ended faster than they started, and the geometric
+    mean of end / start.  A machine's drift has no preferred sign; a one-sided pattern over
+    many jobs points at the process instead (as glibc's malloc growing its mmap threshold
+    did: docs/benchmarks/allocator-2026-12-25)."""
+    out = []
+    for objective, g in drift.groupby("objective", sort=True):
+        ratio = g["ratio"].to_numpy(dtype=np.float64)
+        ratio = ratio[np.isfinite(ratio) & (ratio > 0)]
+        if not len(ratio) or np.all(ratio == 1.0):
+            continue  # a deterministic objective: no direction to report
+        out.append(f"- {objective}: {int((ratio < 1).sum())} of {len(ratio)} jobs ended faster "
+                   f"than they started; geometric mean of end / start "
+                   f"{float(np.exp(np.log(ratio).mean())):.3f}.")
+    return [*out, ""] if out else []
 
 
 def confirmation_section(meta: Sequence[dict], trade: pd.DataFrame | None = None,
