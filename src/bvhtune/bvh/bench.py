@@ -42,6 +42,7 @@ import time
 
 import numpy as np
 
+from .blas_threads import limit_blas_threads
 from .build import build_bvh
 from .config import BuildConfig
 from .embree_api import (
@@ -177,6 +178,7 @@ def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, thread
                                  "branchingFactor": config.branchingFactor})
     clocks = (time.process_time, time.perf_counter)
 
+    limit_blas_threads()  # no idle BLAS workers on the cores measured (bvh.blas_threads)
     previous_threads = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:

@@ -32,6 +32,7 @@ import numba
 import numpy as np
 from numba.core import event as numba_event
 
+from bvhtune.bvh.blas_threads import limit_blas_threads
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 from bvhtune.scene.cameras import Camera
@@ -203,6 +204,8 @@ class RenderSession:
         #: the image of the last frame rendered by :meth:`measure` (float64 (H, W, 3))
         self.last_image = None
         self.last_alpha = (0, 0)
+        # idle BLAS workers spin on the cores a build is timed on (bvhtune.bvh.blas_threads)
+        limit_blas_threads()
         # the warm-up compiles what numba's cache does not hold yet: a cost paid once per
         # install, by whichever job runs first, which the run-time estimate must not count
         # per job (bvhtune.plots.estimate)
