@@ -1,4 +1,10 @@
-"""The first measurement after the drift probe: is it slow, and why?"""
+"""The recommended configuration measured three times (as a drift probe), then MODE, then
+three times more: each build's milliseconds and page faults.  MODE: none, dot (one np.dot of
+200,000 elements), indicators (the camera's Table 2 indicators), indicators_limited (the same
+after threadpool_limits(1, "blas")), scipy (scipy.stats imported), sleep (one second).
+
+    cd RUN_DIR && python first.py SCENE MODE    # RUN_DIR: a finished default run
+"""
 import sys, time, resource, os
 from pathlib import Path
 from bvhtune.scene import load_scene

@@ -10,10 +10,11 @@ least as large; after that they come from the heap, whose freed memory is kept u
 The timing jobs measured that (``docs/benchmarks/allocator-2026-12-25``): on the car
 stand-in, each measurement of the recommended configuration took 2,108 minor page faults
 (about 8 MB) until one larger build (BVH8 with spatial splits) had run in the process, and
-none afterwards; its build time fell to 0.85 of what it was before, in six of six
-processes. So a job's early measurements were slower than its late ones, whatever the
-configuration. The drift probe at a job's start and end reported that as drift: in fresh
-default runs, 70% of the total-time probes ended faster than they started.
+none afterwards. Its build time after over before was 0.90 (0.79-0.98) on the car and 0.78
+(0.65-0.82) on sponza, over six processes each. So a job's early measurements were slower
+than its late ones, whatever the configuration. The drift probe at a job's start and end
+reported that as drift: in fresh default runs, 70% of the total-time probes ended faster
+than they started.
 
 :func:`fix_malloc_thresholds` sets both thresholds once (``mallopt``). Large requests then
 come from the heap, and freed memory stays in the process for the next measurement. The

@@ -4,12 +4,13 @@ numpy and scipy each ship an OpenBLAS that starts a pool of worker threads, one 
 its first large call. After a call the workers spin for a while before they sleep. A build
 right after a BLAS call shares the two cores with them: on the car stand-in, one ``np.dot``
 of 200,000 elements made the next three builds of the recommended configuration 25-50%
-slower (22.7-28.1 ms against 17.2-18.2 ms; docs/benchmarks/blas-threads-2026-12-25).
+slower (25.2-37.1 ms against 18.4-19.8 ms; docs/benchmarks/blas-threads-2026-12-25).
 
 The timing jobs make such calls just before they measure. A search computes its camera's
 indicators (``np.dot`` in :func:`bvhtune.scene.indicators.scene_indicators`, once per scene
 and process), so the recommended configuration of each scene's first camera was measured
-at 1.6-2.4x the build time of the other cameras'. The evaluation and the hybrid run query
+at 1.21-1.57x the build time of the other cameras' (medians over the scenes of three fresh
+runs). The evaluation and the hybrid run query
 their predictors right before measuring what they predict.
 
 :func:`limit_blas_threads` caps every BLAS library loaded in the process at one thread
