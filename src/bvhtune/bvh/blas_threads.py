@@ -27,15 +27,13 @@ import os
 __all__ = ["limit_blas_threads"]
 
 
-def limit_blas_threads() -> list[dict]:
-    """Cap every BLAS library of the process at one thread; returns threadpoolctl's
-    description of the BLAS libraries afterwards (``num_threads`` 1 each).
+def limit_blas_threads() -> None:
+    """Cap every BLAS library of the process at one thread.
 
-    Cheap to call again: each call scans the loaded libraries afresh, so one loaded since
-    the last call is capped too.
+    Cheap to call again: each call scans the loaded libraries afresh (one scan), so one
+    loaded since the last call is capped too.
     """
-    from threadpoolctl import threadpool_info, threadpool_limits
+    from threadpoolctl import threadpool_limits
 
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
     threadpool_limits(limits=1, user_api="blas")
-    return [info for info in threadpool_info() if info.get("user_api") == "blas"]
