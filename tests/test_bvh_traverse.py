@@ -9,7 +9,9 @@ import trimesh
 
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import BuildConfig
-from bvhtune.bvh.traverse import ray_closest_hit, trace_any, trace_closest
+from bvhtune.bvh.flat import BLOCK_ID_ROW, BLOCK_LANES
+from bvhtune.bvh.traverse import (bvh_view, hit_vertices_view, ray_closest_hit,
+                                   ray_closest_hit_slot_masked_view, trace_any, trace_closest)
 
 from bvh_meshes import embree_reference, load, random_rays
 from naive import brute_force_closest, closest_hit_steps
@@ -170,6 +172,54 @@ def test_each_ray_takes_the_documented_steps(config):
         counters = np.zeros(2, np.int64)
         t, prim, _, _ = ray_closest_hit(bvh, *o, *d, 0.0, np.inf, counters)
         assert (t, prim, *counters) == closest_hit_steps(bvh, o, d), (o, d)
+
+
+@numba.njit
+def _slot_hits(bvh, origins, directions):
+    """Per ray: the slot kernel's (t, prim, slot) and the vertices hit_vertices_view reads."""
+    view = bvh_view(bvh)
+    counters = np.zeros(2, np.int64)
+    n = origins.shape[0]
+    t_out = np.empty(n)
+    prim_out = np.empty(n, np.int64)
+    slot_out = np.empty(n, np.int64)
+    vertices_out = np.zeros((n, 9))
+    for i in range(n):
+        t, prim, _, _, slot = ray_closest_hit_slot_masked_view(
+            view, None, origins[i, 0], origins[i, 1], origins[i, 2], directions[i, 0],
+            directions[i, 1], directions[i, 2], 0.0, np.inf, counters)
+        t_out[i], prim_out[i], slot_out[i] = t, prim, slot
+        if prim >= 0:
+            vertices_out[i] = np.array(hit_vertices_view(view, prim, slot))
+    return t_out, prim_out, slot_out, vertices_out
+
+
+@pytest.mark.parametrize("config", [BuildConfig(), BuildConfig(branchingFactor=8, quality=3),
+                                    BuildConfig(branchingFactor=4, compact=True)],
+                         ids=["bvh2", "bvh8-splits", "bvh4-compact"])
+def test_hit_slot_locates_the_hit_triangle_and_its_vertices(config):
+    """The renderer reads the hit triangle's vertices through the slot the kernel returns:
+    the slot's block lane holds that triangle (compact leaves, which have no blocks: -1),
+    and the vertices read there are the mesh's own, so the hit's normal does not depend
+    on where they were read."""
+    vertices, triangles = load("bunny.obj")
+    origins, directions = random_rays(vertices, 3000, seed=12)
+    bvh = build_bvh(vertices, triangles, config)
+    t, prim, slot, hit_vertices = _slot_hits(bvh, origins, directions)
+    closest = trace_closest(bvh, origins, directions)
+    np.testing.assert_array_equal(prim, closest["prim"])
+    np.testing.assert_array_equal(t, closest["t"])
+    hit = prim >= 0
+    assert hit.mean() > 0.2
+    np.testing.assert_array_equal(slot[~hit], -1)
+    if config.compact:
+        np.testing.assert_array_equal(slot, -1)
+    else:
+        assert (slot[hit] >= 0).all()
+        ids = bvh.block_prims[slot[hit] // BLOCK_LANES, BLOCK_ID_ROW, slot[hit] % BLOCK_LANES]
+        np.testing.assert_array_equal(ids, prim[hit])
+    expected = vertices[triangles[prim[hit]]].reshape(-1, 9).astype(np.float64)
+    np.testing.assert_array_equal(hit_vertices[hit], expected)
 
 
 def test_wrapper_validates_rays():

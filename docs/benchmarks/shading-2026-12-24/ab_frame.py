@@ -7,7 +7,8 @@ e.g. ``OLD.py`` from ``git show 7b26da6:src/bvhtune/render/integrator.py > /tmp/
 twice (a1, a2 = OLD; b1, b2 = NEW), so the spread between identical copies is printed beside
 the difference.  Every scene's first camera, 128 x 128, 1 spp, 3 bounces, Table 1's
 recommended tree (or the configuration in the environment variable ``CFG``, JSON, e.g.
-``CFG='{"branchingFactor": 8, "maxLeafSize": 4}'``); 15 interleaved rounds (``ROUNDS``)
+``CFG='{"branchingFactor": 8, "maxLeafSize": 4}'``), each scene file's detail (or ``DETAIL``,
+e.g. ``DETAIL=paper``); 15 interleaved rounds (``ROUNDS``)
 in a rotated order, each frame timed right after another copy's frame (cold) and again at
 once (warm); thread CPU time at one thread, wall time otherwise.  Every copy must give the
 first copy's image and counters bit for bit (checked).  Printed: OLD a1's median time over
@@ -33,6 +34,10 @@ from bvhtune.render.preview import first_camera  # noqa: E402
 from bvhtune.render.session import RenderSession  # noqa: E402
 from bvhtune.scene.loader import load_scene  # noqa: E402
 
+# DETAIL: the stand-ins' detail ("paper", or a number; default: each scene file's own)
+detail = os.environ.get("DETAIL") or None
+if detail is not None and detail != "paper":
+    detail = float(detail)
 here = tempfile.mkdtemp(prefix="ab_frame_")
 names = []
 for path, tag in ((sys.argv[1], "a"), (sys.argv[2], "b")):
@@ -45,7 +50,7 @@ clock = time.thread_time if threads == 1 else time.perf_counter
 print(f"threads {threads}, clock {clock.__name__}; load {os.getloadavg()}")
 for name in ("sponza", "gallery", "vokselia_spawn", "conference", "fireplace_room", "buddha",
              "car", "cornell_box"):
-    scene = load_scene(f"scenes/{name}.yaml")
+    scene = load_scene(f"scenes/{name}.yaml", detail=detail)
     s = RenderSession(scene, 128, 128, max_bounces=3, seed=0, threads=threads)
     bvh, _ = s.build(BuildConfig(**json.loads(os.environ["CFG"])) if "CFG" in os.environ
                      else RECOMMENDED)

@@ -20,11 +20,15 @@ def absolute(text: str) -> str:
 def shade_only(text: str) -> str:
     """Closest hits and occlusion come from ``rec_rays[slot - 1]`` (t, prim, u, v / hit),
     written there by frame_split.py's replay; the recording itself is switched off."""
-    closest = re.compile(r"t, prim, hu, hv = ray_closest_hit_masked_view\([^)]*\)", re.S)
+    # the call as written before and after the hit's slot was returned (2026-12-25)
+    closest = re.compile(r"t, prim, hu, hv(, hit_slot)? = ray_closest_hit(_slot)?_masked_view\([^)]*\)",
+                         re.S)
     shadow = re.compile(r"if not ray_any_hit_masked_view\([^)]*\):", re.S)
     assert len(closest.findall(text)) == 1 and len(shadow.findall(text)) == 1
-    text = closest.sub("t, prim, hu, hv = rec_rays[slot - 1, 0], np.int64(rec_rays[slot - 1, 1]), "
-                       "rec_rays[slot - 1, 2], rec_rays[slot - 1, 3]", text)
+    # the vertices then come from the scene's arrays (hit slot -1), as before that change
+    text = closest.sub(lambda m: "t, prim, hu, hv = rec_rays[slot - 1, 0], "
+                       "np.int64(rec_rays[slot - 1, 1]), rec_rays[slot - 1, 2], rec_rays[slot - 1, 3]"
+                       + ("\n                hit_slot = -1" if m.group(1) else ""), text)
     text = shadow.sub("if rec_rays[slot - 1, 0] == 0.0:", text)
     return text.replace("        do_record = True", "        do_record = False")
 

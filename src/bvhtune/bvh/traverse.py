@@ -115,7 +115,8 @@ from .flat import (BLOCK_ID_ROW, BLOCK_LANES, BLOCK_ROWS, CODE_ROW, LEAF_COUNT_B
 from .pointers import stack_buffer_float32, stack_buffer_float64, stack_buffer_int32
 
 __all__ = ["ray_closest_hit", "ray_any_hit", "bvh_view", "ray_closest_hit_view", "ray_any_hit_view",
-           "ray_closest_hit_masked_view", "ray_any_hit_masked_view", "alpha_view", "AlphaMask",
+           "ray_closest_hit_masked_view", "ray_closest_hit_slot_masked_view", "hit_vertices_view",
+           "ray_any_hit_masked_view", "alpha_view", "AlphaMask",
            "make_alpha_mask", "texel_footprint", "texture_alpha", "ALPHA_THRESHOLD",
            "COUNTER_ALPHA_TESTS", "COUNTER_ALPHA_SKIPPED", "trace_closest", "trace_any",
            "STACK_SIZE"]
@@ -1029,6 +1030,44 @@ def ray_closest_hit_masked_view(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax,
     needs four slots (see the module docstring)."""
     return _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax,
                         _data_pointer(counters))[:4]
+
+
+@njit(cache=True, error_model="numpy")
+def ray_closest_hit_slot_masked_view(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
+    """:func:`ray_closest_hit_masked_view` that also returns where the hit triangle lies:
+    ``(t, prim, u, v, slot)`` with ``slot = block * BLOCK_LANES + lane`` of its Triangle4
+    block, or -1 for a miss or a compact (index-only) leaf.  :func:`hit_vertices_view` reads
+    the triangle from there."""
+    return _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax,
+                        _data_pointer(counters))
+
+
+@njit(cache=True, error_model="numpy")
+def hit_vertices_view(view, prim, slot):
+    """The three vertices of triangle ``prim`` as float64 ``(ax, ay, az, bx, by, bz, cx, cy,
+    cz)``, for the ``slot`` that :func:`ray_closest_hit_slot_masked_view` returned with it.
+
+    With ``slot >= 0`` they come from the hit's Triangle4 block, which the traversal has just
+    tested, so they are in cache; the scene's arrays would cost a dependent load of the
+    triangle's indices, then one per vertex.  With -1 (compact leaves) they come from those
+    arrays.  The blocks hold the mesh's float32 vertices unchanged, so both give the same
+    values.
+    """
+    (_, _, _, _, _, _, _, _, _, tris, vs, _, _, blocks, _, _) = view
+    if slot >= 0:
+        base = (slot // BLOCK_LANES) * BLOCK_ROWS * BLOCK_LANES + slot % BLOCK_LANES
+        return (np.float64(blocks[base]), np.float64(blocks[base + BLOCK_LANES]),
+                np.float64(blocks[base + 2 * BLOCK_LANES]),
+                np.float64(blocks[base + 3 * BLOCK_LANES]),
+                np.float64(blocks[base + 4 * BLOCK_LANES]),
+                np.float64(blocks[base + 5 * BLOCK_LANES]),
+                np.float64(blocks[base + 6 * BLOCK_LANES]),
+                np.float64(blocks[base + 7 * BLOCK_LANES]),
+                np.float64(blocks[base + 8 * BLOCK_LANES]))
+    a, b, c = 3 * tris[3 * prim], 3 * tris[3 * prim + 1], 3 * tris[3 * prim + 2]
+    return (np.float64(vs[a]), np.float64(vs[a + 1]), np.float64(vs[a + 2]),
+            np.float64(vs[b]), np.float64(vs[b + 1]), np.float64(vs[b + 2]),
+            np.float64(vs[c]), np.float64(vs[c + 1]), np.float64(vs[c + 2]))
 
 
 @njit(cache=True, error_model="numpy")

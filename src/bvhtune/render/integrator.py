@@ -8,7 +8,11 @@ bounces."
 One call of :func:`render_frame` renders one frame: one sample per pixel, every pixel's path
 traced by the tuned BVH's kernels, ``ray_closest_hit`` for path rays and ``ray_any_hit`` for
 shadow rays (their ``_view`` forms, on a ``bvh_view`` taken once per tile; the renderer has no
-intersection code of its own).
+intersection code of its own).  The closest-hit form also returns the hit's Triangle4 slot, and
+the hit's vertices are read there (``hit_vertices_view``): the block the traversal has just
+tested is in cache, while the scene's index and vertex arrays cost two dependent loads per hit
+(frames 1.05x faster on the larger stand-ins, the same images;
+docs/benchmarks/hit-vertices-2026-12-25).
 
 Bounce counting (as pbrt-v4's ``maxdepth``): the camera ray finds the first vertex; at each
 of at most ``max_bounces`` vertices the path samples a light (next-event estimation) and the
@@ -55,7 +59,8 @@ import numpy as np
 from numba import njit, prange
 
 from bvhtune.bvh.traverse import (COUNTER_ALPHA_SKIPPED, COUNTER_ALPHA_TESTS, alpha_view,
-                                   bvh_view, ray_any_hit_masked_view, ray_closest_hit_masked_view)
+                                   bvh_view, hit_vertices_view, ray_any_hit_masked_view,
+                                   ray_closest_hit_slot_masked_view)
 
 from .camera import primary_ray
 from .lights import environment_radiance, sample_area_light
@@ -189,22 +194,20 @@ def _render_tile(bvh, alpha_mask, mats, tex, uvs, lights, tri_material, cam, wid
                 _record(record, rec_rays, rec_kind, slot, RAY_CLOSEST, ox, oy, oz, dx, dy, dz,
                         0.0, np.inf)
                 slot += 1
-                t, prim, hu, hv = ray_closest_hit_masked_view(view, alpha, ox, oy, oz, dx, dy,
-                                                              dz, 0.0, np.inf, counters)
+                t, prim, hu, hv, hit_slot = ray_closest_hit_slot_masked_view(
+                    view, alpha, ox, oy, oz, dx, dy, dz, 0.0, np.inf, counters)
                 if prim < 0:
                     er, eg, eb = environment_radiance(lights, dy)
                     lr += tr * er
                     lg += tg * eg
                     lb += tb * eb
                     break
-                # hit point and geometric normal from the triangle (independent of the BVH layout)
+                # hit point and geometric normal from the triangle (independent of the BVH
+                # layout); its vertices from the leaf block just tested, which is in cache
                 px, py, pz = ox + t * dx, oy + t * dy, oz + t * dz
-                a = verts[tris[prim, 0]]
-                b = verts[tris[prim, 1]]
-                c = verts[tris[prim, 2]]
-                ax, ay, az = np.float64(a[0]), np.float64(a[1]), np.float64(a[2])
-                e1x, e1y, e1z = b[0] - ax, b[1] - ay, b[2] - az
-                e2x, e2y, e2z = c[0] - ax, c[1] - ay, c[2] - az
+                ax, ay, az, bx, by, bz, cx, cy, cz = hit_vertices_view(view, prim, hit_slot)
+                e1x, e1y, e1z = bx - ax, by - ay, bz - az
+                e2x, e2y, e2z = cx - ax, cy - ay, cz - az
                 gx = e1y * e2z - e1z * e2y
                 gy = e1z * e2x - e1x * e2z
                 gz = e1x * e2y - e1y * e2x
