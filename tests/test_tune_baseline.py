@@ -14,6 +14,7 @@ from bvhtune.bvh.config import PARAMETER_NAMES, RECOMMENDED
 from bvhtune.cli.main import main
 from bvhtune.scene import (INDICATOR_NAMES, Camera, read_cameras,
                            write_cameras)
+from bvhtune.tune import baseline
 from bvhtune.tune.baseline import trace_path
 from bvhtune.tune.store import read_trace
 
@@ -160,3 +161,29 @@ def test_edited_inputs_are_not_resumed_or_reused(inputs, tmp_path, capsys):
     result = json.loads(capsys.readouterr().out)
     trace = read_trace(result["cameras"][0]["trace"])
     assert code == 0 and trace["recommended"]["measured"] is True
+
+
+def test_measurements_of_edited_measuring_code_are_not_resumed_or_reused(
+        inputs, tmp_path, capsys, monkeypatch):
+    """After an edit of the builder, the traversal or the renderer (a new measuring-code
+    fingerprint), the old trace file is a 'different run' and the cache holds nothing the
+    edited code measured: everything is measured again."""
+    scene_file, cameras_file = inputs
+    out = tmp_path / "run"
+    first = read_trace(tune(inputs, out, capsys, "--camera", "0")["cameras"][0]["trace"])
+    monkeypatch.setattr(baseline, "measuring_code_digest", lambda: "0123456789abcdef")
+    args = ["tune", "--scene", str(scene_file), "--cameras", str(cameras_file), "--objective",
+            "render_cost", "--iterations", str(ITERATIONS), "--seed", "3", "--width", "16",
+            "--height", "16", "--threads", "1", "--camera", "0", "--json"]
+    code = main([*args, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "camera_0000.json" in err and "different run" in err
+    code = main([*args, "--out", str(tmp_path / "fresh"), "--cache", str(out / "cache")])
+    result = json.loads(capsys.readouterr().out)
+    trace = read_trace(result["cameras"][0]["trace"])
+    assert code == 0 and trace["run"]["settings"]["code"] == "0123456789abcdef"
+    # the same search (render_cost is deterministic) measures as much as the first did,
+    # where the unchanged code would have replayed all of it from the cache
+    measured = [sum(r["measured"] for r in [t["recommended"], *t["rows"]]) for t in (first, trace)]
+    assert measured[0] > 0 and measured[1] == measured[0]
+    assert [r["value"] for r in trace["rows"]] == [r["value"] for r in first["rows"]]

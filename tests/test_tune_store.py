@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
+from pathlib import Path
 
 import pytest
 
@@ -13,7 +16,10 @@ from bvhtune.tune.store import (
     MeasurementSettings,
     MeasurementStore,
     StoreError,
+    MEASURING_PACKAGES,
     TraceFileError,
+    code_digest,
+    measuring_code_digest,
     read_trace,
     write_trace,
 )
@@ -56,6 +62,37 @@ def test_cache_round_trips_through_segments(tmp_path):
     reader.close()
     # a reader writes nothing until it measures
     assert len(list(tmp_path.glob("*.jsonl"))) == 1
+
+
+def test_measurements_of_other_measuring_code_are_not_served(tmp_path):
+    """A measurement taken by other code (another ``code`` fingerprint) is another cache
+    entry: after an edit of a kernel nothing measured before it is replayed."""
+    before = MeasurementSettings(width=16, height=16, code="0123456789abcdef")
+    after = MeasurementSettings(width=16, height=16, code=measuring_code_digest())
+    with MeasurementStore(tmp_path) as store:
+        store.put("cornell", 0, RECOMMENDED, before, measurement=fields())
+    reader = MeasurementStore(tmp_path)
+    assert reader.get("cornell", 0, RECOMMENDED, before) is not None
+    assert reader.get("cornell", 0, RECOMMENDED, after) is None
+    reader.close()
+
+
+def test_the_measuring_code_fingerprint_follows_the_sources_contents(tmp_path):
+    """The fingerprint changes with any edit of the builder's, traversal's or renderer's
+    sources and with nothing else: not with a file's date, not with other packages."""
+    package = Path(__file__).resolve().parents[1] / "src" / "bvhtune"
+    copy = tmp_path / "bvhtune"
+    for name in MEASURING_PACKAGES:
+        shutil.copytree(package / name, copy / name, ignore=shutil.ignore_patterns("__pycache__"))
+    assert code_digest(copy) == code_digest(package) == measuring_code_digest()
+    kernel = copy / "bvh" / "traverse.py"
+    os.utime(kernel, (1.0, 1.0))  # an old date, the same contents
+    (copy / "predict").mkdir()
+    (copy / "predict" / "rbf.py").write_text("# a predictor is not measuring code\n")
+    assert code_digest(copy) == measuring_code_digest()
+    kernel.write_text(kernel.read_text() + "\n# an edit\n")
+    edited = code_digest(copy)
+    assert len(edited) == 16 and edited != measuring_code_digest()
 
 
 def test_cache_key_is_the_canonical_configuration(tmp_path):
@@ -152,6 +189,22 @@ def test_trace_round_trip_is_atomic(tmp_path):
     assert document["overhead"]["fraction"] is None  # NaN is not JSON: stored as null
     # no temp files are left behind
     assert [p.name for p in path.parent.iterdir()] == ["camera_0000.json"]
+
+
+def test_a_trace_measured_by_other_code_is_an_error_naming_it(tmp_path):
+    """Later stages measure against the traces (predictions, confirmation): a trace whose
+    measuring code differs from this installation's is not comparable with them."""
+    from bvhtune.evaluate.measure import trace_settings
+
+    mine = tmp_path / "mine.json"
+    write_trace(mine, {**a_trace(), "run": {"settings": MeasurementSettings(
+        width=16, height=16, code=measuring_code_digest()).to_dict()}})
+    assert trace_settings([mine])["s"].code == measuring_code_digest()
+    old = tmp_path / "old.json"
+    write_trace(old, {**a_trace(), "run": {"settings": MeasurementSettings(
+        width=16, height=16, code="0123456789abcdef").to_dict()}})
+    with pytest.raises(TraceFileError, match="old.json: measured by other code"):
+        trace_settings([mine, old])
 
 
 def test_truncated_trace_is_reported_by_name(tmp_path):

@@ -22,7 +22,8 @@ from typing import Any, Callable, Iterable, Mapping
 
 from bvhtune.bvh.config import BuildConfig
 from bvhtune.bvh.errors import EmbreeBuildError
-from bvhtune.tune.store import MeasurementSettings, MeasurementStore, read_trace
+from bvhtune.tune.store import (MEASURING_LIBRARIES, MeasurementSettings, MeasurementStore,
+                                TraceFileError, measuring_code_digest, read_trace)
 
 __all__ = ["CachedRenderMeasure", "trace_settings"]
 
@@ -31,14 +32,25 @@ def trace_settings(paths: Iterable[str | os.PathLike]) -> dict[str, MeasurementS
     """The measurement settings of every scene's traces (``run.settings``), checked equal.
 
     Predictions must be measured like the baseline, so traces of one scene measured with
-    different settings are an error naming the two files.
+    different settings are an error naming the two files, and so is a trace measured by
+    other code than this installation's (its settings' ``code``,
+    :func:`~bvhtune.tune.store.measuring_code_digest`): its times and the new measurements
+    would not be comparable.
     """
+    current = measuring_code_digest()
     settings: dict[str, MeasurementSettings] = {}
     first: dict[str, Path] = {}
     for path in paths:
         document = read_trace(path)
         scene = str(document["scene"])
         these = MeasurementSettings.from_dict(document["run"]["settings"])
+        if these.code is not None and these.code != current:
+            raise TraceFileError(
+                f"{path}: measured by other code (measuring code {these.code}; this "
+                f"installation's is {current}: bvhtune.bvh, bvhtune.render or "
+                f"{', '.join(MEASURING_LIBRARIES)} changed since); measure the traces again "
+                f"(rerun the tune stage) before measuring against them"
+            )
         if scene not in settings:
             settings[scene], first[scene] = these, Path(path)
         elif these != settings[scene]:

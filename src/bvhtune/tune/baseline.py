@@ -56,6 +56,7 @@ from bvhtune.tune.store import (
     MeasurementStore,
     TraceFileError,
     iter_trace_files,
+    measuring_code_digest,
     read_trace,
     write_trace,
 )
@@ -66,6 +67,7 @@ __all__ = [
     "search_camera",
     "run_baseline",
     "inputs_digest",
+    "fingerprinted",
     "trace_path",
     "trace_columns",
     "collect_traces",
@@ -350,6 +352,15 @@ def inputs_digest(scene, cameras: Sequence[Any]) -> str:
     return h.hexdigest()[:16]
 
 
+def fingerprinted(settings: MeasurementSettings, scene, cameras: Sequence[Any]
+                  ) -> MeasurementSettings:
+    """``settings`` with the fingerprints a measurement's cache key carries: of the scene
+    and the camera table (``inputs``, :func:`inputs_digest`) and of the code that measures
+    (``code``, :func:`~bvhtune.tune.store.measuring_code_digest`)."""
+    return dataclasses.replace(settings, inputs=inputs_digest(scene, cameras),
+                               code=measuring_code_digest())
+
+
 def _summary(trace: Mapping[str, Any], path: Path, resumed: bool) -> dict[str, Any]:
     return {
         "camera": trace["camera"],
@@ -412,7 +423,7 @@ def run_baseline(
         raise ValueError("at least one objective is needed")
     scene = load_scene(scene_path, detail=settings.detail)
     all_cameras = read_cameras(cameras_path)
-    settings = dataclasses.replace(settings, inputs=inputs_digest(scene, all_cameras))
+    settings = fingerprinted(settings, scene, all_cameras)
     selected = list(range(len(all_cameras))) if cameras is None else [int(c) for c in cameras]
     for k in selected:
         if not 0 <= k < len(all_cameras):

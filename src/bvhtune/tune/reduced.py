@@ -25,7 +25,6 @@ search's best and the final fraction of the full roofline.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 from pathlib import Path
@@ -42,7 +41,7 @@ from bvhtune.tune.baseline import (
     _seed_repr,
     camera_indicators,
     camera_seed,
-    inputs_digest,
+    fingerprinted,
     search_camera,
     trace_tables,
 )
@@ -205,7 +204,7 @@ def run_reduced(
 
     scene = load_scene(scene_path, detail=settings.detail)
     all_cameras = read_cameras(cameras_path)
-    settings = dataclasses.replace(settings, inputs=inputs_digest(scene, all_cameras))
+    settings = fingerprinted(settings, scene, all_cameras)
     selected = [int(c) for c in cameras]
     for k in selected:
         if not 0 <= k < len(all_cameras):
@@ -435,8 +434,7 @@ class CameraMeasure:
 
         self.scene = load_scene(scene_path, detail=settings.detail)
         self.cameras = read_cameras(cameras_path)
-        self.settings = dataclasses.replace(settings,
-                                            inputs=inputs_digest(self.scene, self.cameras))
+        self.settings = fingerprinted(settings, self.scene, self.cameras)
         self.store = MeasurementStore(cache_dir, writer=writer)
         self.factory = session_factory
         self.session = None

@@ -48,7 +48,6 @@ profile (2 × 40 iterations).
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import warnings
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -59,7 +58,7 @@ from SALib.analyze import morris as morris_analyze
 from SALib.sample import morris as morris_sample
 
 from bvhtune.bvh.config import PARAMETER_NAMES, RECOMMENDED, BuildConfig
-from bvhtune.tune.baseline import _camera_measure, _Evaluator, _make_session, inputs_digest
+from bvhtune.tune.baseline import _camera_measure, _Evaluator, _make_session, fingerprinted
 from bvhtune.tune.objectives import OBJECTIVES
 from bvhtune.tune.space import canonicalise, config_key, decode, encode
 from bvhtune.tune.store import MeasurementSettings, MeasurementStore
@@ -343,7 +342,7 @@ def run_morris(
     objectives = _check_objectives(objectives)
     scene = load_scene(scene_path, detail=settings.detail)
     all_cameras = read_cameras(cameras_path)
-    settings = dataclasses.replace(settings, inputs=inputs_digest(scene, all_cameras))
+    settings = fingerprinted(settings, scene, all_cameras)
     selected = (sorted(set(path_cameras(len(all_cameras)).values())) if cameras is None
                 else [int(c) for c in cameras])
     for k in selected:

@@ -67,6 +67,10 @@ __all__ = [
     "CACHE_SCHEMA_VERSION",
     "MeasurementSettings",
     "MeasurementStore",
+    "measuring_code_digest",
+    "code_digest",
+    "MEASURING_PACKAGES",
+    "MEASURING_LIBRARIES",
     "CachedResult",
     "StoreError",
     "TraceFileError",
@@ -113,8 +117,10 @@ class MeasurementSettings:
     ``RenderSession.measure``; ``detail`` is the scene's level of detail
     (``load_scene(path, detail)``); ``inputs`` is a fingerprint of the scene's geometry
     and materials and of the camera table (:func:`bvhtune.tune.baseline.inputs_digest`), so
-    that an edited scene or camera file never reuses old measurements.  Part of the cache
-    key.
+    that an edited scene or camera file never reuses old measurements; ``code`` is
+    :func:`measuring_code_digest`, so that a measurement taken before an edit of the
+    builder, the traversal or the renderer (or under other versions of the libraries they
+    run on) is never served as one of the edited code.  Part of the cache key.
     """
 
     width: int = 128
@@ -126,6 +132,7 @@ class MeasurementSettings:
     threads: int | None = None
     detail: Any = None
     inputs: str | None = None
+    code: str | None = None
 
     def __post_init__(self) -> None:
         for name in ("width", "height", "repeats"):
@@ -170,6 +177,48 @@ class MeasurementSettings:
     def _key(self) -> str:
         text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+#: the subpackages of ``bvhtune`` whose code takes a measurement (the builder and its
+#: flattening, the traversal kernels, the renderer and its session): an edit there changes
+#: what a measurement is
+MEASURING_PACKAGES = ("bvh", "render")
+#: the libraries that code runs on
+MEASURING_LIBRARIES = ("embreex", "numba", "llvmlite", "numpy")
+
+
+@functools.lru_cache(maxsize=1)
+def measuring_code_digest() -> str:
+    """Fingerprint (hex, 16 characters) of the code that measures: the source files of
+    :data:`MEASURING_PACKAGES` and the installed versions of :data:`MEASURING_LIBRARIES`.
+
+    Stored in every measurement's settings (``MeasurementSettings.code``), so that the
+    measurement cache never serves a time measured by other code: after an edit of a
+    kernel, the tune jobs that Snakemake reruns for it measure again instead of replaying
+    the cache (docs/running.md).  The files' contents count, not their dates, so a fresh
+    clone of the same commit has the same fingerprint.
+    """
+    return code_digest(Path(__file__).resolve().parents[1])
+
+
+def code_digest(package_dir: str | os.PathLike) -> str:
+    """:func:`measuring_code_digest` of the package in ``package_dir`` (``src/bvhtune``)."""
+    from importlib import metadata
+
+    root = Path(package_dir)
+    h = hashlib.sha256()
+    for package in MEASURING_PACKAGES:
+        for path in sorted((root / package).glob("*.py")):
+            h.update(f"{package}/{path.name}\0".encode("utf-8"))
+            h.update(path.read_bytes())
+            h.update(b"\0")
+    for library in MEASURING_LIBRARIES:
+        try:
+            version = metadata.version(library)
+        except metadata.PackageNotFoundError:
+            version = "not installed"
+        h.update(f"{library}=={version}\0".encode("utf-8"))
+    return h.hexdigest()[:16]
 
 
 class CachedResult(NamedTuple):
