@@ -88,6 +88,42 @@ def test_uniform_triangle_is_uniform_by_area():
         assert stats.kstest(bary[:, k], lambda b: 1.0 - (1.0 - b) ** 2).pvalue > 1e-3
 
 
+@njit
+def _alias_draws(threshold, alias, us):
+    out = np.empty(us.shape[0], np.int64)
+    for k in range(us.shape[0]):
+        out[k] = S.sample_alias(threshold, alias, us[k])
+    return out
+
+
+@pytest.mark.parametrize("weights", [
+    [1.0], [1.0, 3.0], [5.0, 1e-9, 1.0, 1.0, 2.0, 0.5, 7.0],
+    [1e6] + [1.0] * 999,                        # one light outshines a thousand
+    list(np.random.default_rng(4).exponential(size=7360)),   # fireplace_room's count
+], ids=["one", "two", "seven", "skewed", "many"])
+def test_alias_table_draws_each_index_with_its_probability(weights):
+    """The light selection's alias table: the probability it implies for each index equals
+    the distribution's (so the light pdf the integrator divides by is the one it samples
+    with), and draws over a fine grid of u reproduce it."""
+    p = np.asarray(weights, np.float64)
+    p /= p.sum()
+    threshold, alias = S.alias_table(p)
+    n = len(p)
+    assert threshold.shape == alias.shape == (n,)
+    assert ((threshold >= 0) & (threshold <= 1)).all() and ((alias >= 0) & (alias < n)).all()
+    implied = threshold / n
+    np.add.at(implied, alias, (1.0 - threshold) / n)
+    np.testing.assert_allclose(implied, p, rtol=1e-9, atol=1e-15)
+    # a grid of 2000 points per slot: each slot that feeds an index is off by at most one
+    # grid step, so index i is off by at most (its slots) / (2000 n)
+    grid = (np.arange(2000 * n) + 0.5) / (2000 * n)
+    counts = np.bincount(_alias_draws(threshold, alias, grid), minlength=n)
+    feeding = 1 + np.bincount(alias[threshold < 1], minlength=n)
+    assert (np.abs(counts / len(grid) - p) <= feeding / (2000 * n) + 1e-12).all()
+    # u just below 1 still gives a valid index
+    assert 0 <= _alias_draws(threshold, alias, np.array([np.nextafter(1.0, 0.0)]))[0] < n
+
+
 def test_power_heuristic():
     assert S.power_heuristic(1.0, 1.0) == 0.5
     assert S.power_heuristic(3.0, 1.0) == pytest.approx(0.9)

@@ -5,7 +5,8 @@ Area lights
     Next-event estimation picks one emissive triangle with probability proportional to its
     power (area x luminance of its emission), then a point uniformly on it, so the density
     of a light point is ``P(triangle) / area`` per unit area (pbrt-v4's power light
-    sampler).  Emission is one-sided: a triangle emits from its front face, the side its
+    sampler).  The triangle is drawn from an alias table, in constant time whatever the
+    number of emitters (:func:`~bvhtune.render.sampling.alias_table`).  Emission is one-sided: a triangle emits from its front face, the side its
     counter-clockwise normal ``cross(v1 - v0, v2 - v0)`` points to (the OBJ convention; the
     light of ``CornellBox-Original.obj`` faces down).
 Environment
@@ -22,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .sampling import sample_discrete, uniform_triangle
+from .sampling import alias_table, sample_alias, uniform_triangle
 
 __all__ = ["LightTable", "build_light_table", "environment_radiance", "sample_area_light",
            "LUMINANCE"]
@@ -35,7 +36,8 @@ class LightTable(NamedTuple):
     """The scene's lights as flat arrays for the kernels."""
 
     triangles: np.ndarray      # int32 (L,) emissive triangles with positive power
-    cdf: np.ndarray            # float64 (L,) cumulative selection probability, ends at 1
+    alias_threshold: np.ndarray  # float64 (L,) the selection's alias table (sampling.alias_table)
+    alias: np.ndarray          # int32 (L,)
     pdf_area: np.ndarray       # float64 (T,) P(select triangle) / area, 0 for non-lights
     env_top: np.ndarray        # float64 (3,)
     env_bottom: np.ndarray     # float64 (3,)
@@ -57,14 +59,14 @@ def build_light_table(vertices, triangles, triangle_material, materials_table, e
     pdf_area = np.zeros(len(triangles))
     if len(lights):
         p = power[lights] / power[lights].sum()
-        cdf = np.cumsum(p)
-        cdf[-1] = 1.0
+        threshold, alias = alias_table(np.ascontiguousarray(p, dtype=np.float64))
         pdf_area[lights] = p / area[lights]
     else:
-        cdf = np.zeros(0)
+        threshold, alias = np.zeros(0), np.zeros(0, np.int32)
     return LightTable(
         triangles=lights,
-        cdf=np.ascontiguousarray(cdf, dtype=np.float64),
+        alias_threshold=threshold,
+        alias=alias,
         pdf_area=pdf_area,
         env_top=np.asarray(environment.top, dtype=np.float64).copy(),
         env_bottom=np.asarray(environment.bottom, dtype=np.float64).copy(),
@@ -88,7 +90,7 @@ def sample_area_light(lights, vertices, triangles, u_select, u1, u2):
     Returns ``(tri, px, py, pz, nx, ny, nz, pdf_area)``: the triangle id, the point, the
     unit front-face normal, and the density of the point per unit area.
     """
-    tri = lights.triangles[sample_discrete(lights.cdf, u_select)]
+    tri = lights.triangles[sample_alias(lights.alias_threshold, lights.alias, u_select)]
     b0, b1, b2 = uniform_triangle(u1, u2)
     a = vertices[triangles[tri, 0]]
     b = vertices[triangles[tri, 1]]

@@ -41,7 +41,8 @@ __all__ = [
     "dimension",
     "cosine_hemisphere",
     "uniform_triangle",
-    "sample_discrete",
+    "alias_table",
+    "sample_alias",
     "power_heuristic",
     "ggx_D",
     "ggx_lambda",
@@ -161,14 +162,59 @@ def uniform_triangle(u1, u2):
     return b0, b1, 1.0 - b0 - b1
 
 
+@njit(cache=True)
+def alias_table(p):
+    """Walker's alias table of the distribution ``p`` (float64, sums to 1), built by Vose's
+    method: ``(threshold, alias)``, float64 and int32 arrays of ``len(p)``.
+
+    :func:`sample_alias` draws index ``i`` with probability ``p[i]`` in constant time, where
+    a binary search of the CDF takes ``log2(len(p))`` dependent, mostly mispredicted steps
+    (about 100 ns per draw among 7,360 lights; docs/benchmarks/alias-lights-2026-12-25).
+    Slot ``k`` keeps its own index with probability ``threshold[k]`` and otherwise gives
+    ``alias[k]``; each slot is drawn with probability ``1 / len(p)``.
+    """
+    n = p.shape[0]
+    threshold = np.ones(n, np.float64)
+    alias = np.arange(n).astype(np.int32)
+    scaled = p * n
+    small = np.empty(n, np.int64)
+    large = np.empty(n, np.int64)
+    n_small = 0
+    n_large = 0
+    for i in range(n):
+        if scaled[i] < 1.0:
+            small[n_small] = i
+            n_small += 1
+        else:
+            large[n_large] = i
+            n_large += 1
+    # pair an underfull slot with an overfull index, which gives it the rest of the slot
+    while n_small > 0 and n_large > 0:
+        n_small -= 1
+        s = small[n_small]
+        l = large[n_large - 1]
+        threshold[s] = scaled[s]
+        alias[s] = l
+        scaled[l] = (scaled[l] + scaled[s]) - 1.0
+        if scaled[l] < 1.0:
+            n_large -= 1
+            small[n_small] = l
+            n_small += 1
+    # what is left is full up to rounding: it keeps its own index (threshold 1)
+    return threshold, alias
+
+
 @njit(cache=True, inline="always")
-def sample_discrete(cdf, u):
-    """Index ``i`` with probability ``cdf[i] - cdf[i-1]`` (``cdf`` ends with 1)."""
-    i = np.searchsorted(cdf, u, side="right")
-    n = cdf.shape[0]
-    if i >= n:
-        i = n - 1
-    return i
+def sample_alias(threshold, alias, u):
+    """Index drawn from an :func:`alias_table` with one uniform ``u`` in [0, 1): its
+    integer part (times the table's length) picks the slot, its fraction decides between
+    the slot's own index and its alias (as pbrt-v4's ``AliasTable::Sample``)."""
+    n = threshold.shape[0]
+    scaled = u * n
+    slot = min(int(scaled), n - 1)
+    if scaled - slot < threshold[slot]:
+        return slot
+    return alias[slot]
 
 
 @njit(cache=True, inline="always")
