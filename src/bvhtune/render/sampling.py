@@ -18,7 +18,8 @@ keeps images of different BVH configurations aligned sample by sample.
 Sampling routines
 -----------------
 Cosine-weighted hemisphere (Malley's method), uniform points on triangles (pbrt-v4
-``SampleUniformTriangle``), discrete sampling from a CDF, the power heuristic of multiple
+``SampleUniformTriangle``), discrete sampling from an alias table (Walker 1977, built by
+Vose's method, 1991), the power heuristic of multiple
 importance sampling (Veach 1997, §3.1 "Multiple Importance Sampling [Vea98]"), and the
 anisotropic GGX (Trowbridge–Reitz) microfacet distribution of Walter et al. 2007 with
 Heitz's visible-normal sampling (JCGT 2018), used by the glossy material (§3.1 "Glossy
