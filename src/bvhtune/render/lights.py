@@ -6,9 +6,10 @@ Area lights
     power (area x luminance of its emission), then a point uniformly on it, so the density
     of a light point is ``P(triangle) / area`` per unit area (pbrt-v4's power light
     sampler).  The triangle is drawn from an alias table, in constant time whatever the
-    number of emitters (:func:`~bvhtune.render.sampling.alias_table`).  Emission is one-sided: a triangle emits from its front face, the side its
-    counter-clockwise normal ``cross(v1 - v0, v2 - v0)`` points to (the OBJ convention; the
-    light of ``CornellBox-Original.obj`` faces down).
+    number of emitters (:func:`~bvhtune.render.sampling.alias_table`).  Emission is
+    one-sided: a triangle emits from its front face, the side its counter-clockwise normal
+    ``cross(v1 - v0, v2 - v0)`` points to (the OBJ convention; the light of
+    ``CornellBox-Original.obj`` faces down).
 Environment
     :class:`~bvhtune.scene.model.Environment`: radiance ``top`` towards +y and ``bottom``
     towards -y, blended linearly by the direction's y.  It is reached by BSDF-sampled rays
@@ -36,8 +37,8 @@ class LightTable(NamedTuple):
     """The scene's lights as flat arrays for the kernels."""
 
     triangles: np.ndarray      # int32 (L,) emissive triangles with positive power
-    alias_threshold: np.ndarray  # float64 (L,) the selection's alias table (sampling.alias_table)
-    alias: np.ndarray          # int32 (L,)
+    alias_threshold: np.ndarray  # float64 (L,) the selection's alias table: keep the slot
+    alias: np.ndarray          # int32 (L,) ... or take this (sampling.alias_table)
     pdf_area: np.ndarray       # float64 (T,) P(select triangle) / area, 0 for non-lights
     env_top: np.ndarray        # float64 (3,)
     env_bottom: np.ndarray     # float64 (3,)
