@@ -139,6 +139,22 @@ def test_unknown_camera_is_an_error(inputs, tmp_path, capsys):
     assert code == 2 and "camera 7" in capsys.readouterr().err
 
 
+def retune_after_an_edit(scene_file, cameras_file, out, fresh, capsys):
+    """Camera 0's run again after an edit (of an input or of the measuring code): into
+    ``out`` it fails, naming the old trace file as a 'different run'; into ``fresh``, with
+    ``out``'s cache, it succeeds.  Returns that fresh trace."""
+    args = ["tune", "--scene", str(scene_file), "--cameras", str(cameras_file), "--objective",
+            "render_cost", "--iterations", str(ITERATIONS), "--seed", "3", "--width", "16",
+            "--height", "16", "--threads", "1", "--camera", "0", "--json"]
+    code = main([*args, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "camera_0000.json" in err and "different run" in err
+    code = main([*args, "--out", str(fresh), "--cache", str(out / "cache")])
+    result = json.loads(capsys.readouterr().out)
+    assert code == 0
+    return read_trace(result["cameras"][0]["trace"])
+
+
 def test_edited_inputs_are_not_resumed_or_reused(inputs, tmp_path, capsys):
     """A changed camera table changes the inputs fingerprint: the old trace file is a
     'different run' (an error naming it), and a fresh output measures anew."""
@@ -150,17 +166,9 @@ def test_edited_inputs_are_not_resumed_or_reused(inputs, tmp_path, capsys):
              *cameras[1:]]
     edited = tmp_path / "cams.csv"
     write_cameras(moved, edited)
-    args = ["tune", "--scene", str(scene_file), "--cameras", str(edited), "--objective",
-            "render_cost", "--iterations", str(ITERATIONS), "--seed", "3", "--width", "16",
-            "--height", "16", "--threads", "1", "--camera", "0", "--json"]
-    code = main([*args, "--out", str(out)])
-    err = capsys.readouterr().err
-    assert code == 2 and "camera_0000.json" in err and "different run" in err
     # same cache, new output: nothing of the old camera is reused
-    code = main([*args, "--out", str(tmp_path / "fresh"), "--cache", str(out / "cache")])
-    result = json.loads(capsys.readouterr().out)
-    trace = read_trace(result["cameras"][0]["trace"])
-    assert code == 0 and trace["recommended"]["measured"] is True
+    trace = retune_after_an_edit(scene_file, edited, out, tmp_path / "fresh", capsys)
+    assert trace["recommended"]["measured"] is True
 
 
 def test_measurements_of_edited_measuring_code_are_not_resumed_or_reused(
@@ -172,16 +180,8 @@ def test_measurements_of_edited_measuring_code_are_not_resumed_or_reused(
     out = tmp_path / "run"
     first = read_trace(tune(inputs, out, capsys, "--camera", "0")["cameras"][0]["trace"])
     monkeypatch.setattr(baseline, "measuring_code_digest", lambda: "0123456789abcdef")
-    args = ["tune", "--scene", str(scene_file), "--cameras", str(cameras_file), "--objective",
-            "render_cost", "--iterations", str(ITERATIONS), "--seed", "3", "--width", "16",
-            "--height", "16", "--threads", "1", "--camera", "0", "--json"]
-    code = main([*args, "--out", str(out)])
-    err = capsys.readouterr().err
-    assert code == 2 and "camera_0000.json" in err and "different run" in err
-    code = main([*args, "--out", str(tmp_path / "fresh"), "--cache", str(out / "cache")])
-    result = json.loads(capsys.readouterr().out)
-    trace = read_trace(result["cameras"][0]["trace"])
-    assert code == 0 and trace["run"]["settings"]["code"] == "0123456789abcdef"
+    trace = retune_after_an_edit(scene_file, cameras_file, out, tmp_path / "fresh", capsys)
+    assert trace["run"]["settings"]["code"] == "0123456789abcdef"
     # the same search (render_cost is deterministic) measures as much as the first did,
     # where the unchanged code would have replayed all of it from the cache
     measured = [sum(r["measured"] for r in [t["recommended"], *t["rows"]]) for t in (first, trace)]
