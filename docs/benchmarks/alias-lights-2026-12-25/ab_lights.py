@@ -27,13 +27,9 @@ import numpy as np
 
 numba.set_num_threads(1)
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "shading-2026-12-24"))
-from copies import absolute, make_copy  # noqa: E402
+from copies import absolute, first_frames, make_copy  # noqa: E402
 
-from bvhtune.bvh.config import RECOMMENDED  # noqa: E402
 from bvhtune.render.integrator import COUNTER_RAYS  # noqa: E402
-from bvhtune.render.preview import first_camera  # noqa: E402
-from bvhtune.render.session import RenderSession  # noqa: E402
-from bvhtune.scene.loader import load_scene  # noqa: E402
 
 old = sys.argv[1]
 here = tempfile.mkdtemp(prefix="ab_lights_")
@@ -64,12 +60,7 @@ mods = {n: importlib.import_module(n) for n in names}
 old_lights = {n: importlib.import_module(f"old_lights{n[-1]}") for n in names if "_a" in n}
 clock = time.thread_time
 print(f"OLD {old}; threads 1, clock thread_time; load {os.getloadavg()}")
-for name in ("sponza", "gallery", "vokselia_spawn", "conference", "fireplace_room", "buddha",
-             "car", "cornell_box"):
-    scene = load_scene(f"scenes/{name}.yaml")
-    s = RenderSession(scene, 128, 128, max_bounces=3, seed=0, threads=1)
-    bvh, _ = s.build(RECOMMENDED)
-    cam = s._camera(first_camera(scene))
+for name, scene, s, bvh, cam in first_frames():
     tables = {n: (old_lights[n].build_light_table(scene.vertices, scene.triangles,
                                                   scene.triangle_material, s.materials,
                                                   scene.environment)

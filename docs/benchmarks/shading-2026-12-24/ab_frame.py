@@ -27,12 +27,9 @@ import numpy as np
 threads = int(sys.argv[3]) if len(sys.argv) > 3 else 1
 numba.set_num_threads(threads)
 sys.path.insert(0, os.path.dirname(__file__))
-from copies import make_copy  # noqa: E402
+from copies import first_frames, make_copy  # noqa: E402
 
-from bvhtune.bvh.config import RECOMMENDED, BuildConfig  # noqa: E402
-from bvhtune.render.preview import first_camera  # noqa: E402
-from bvhtune.render.session import RenderSession  # noqa: E402
-from bvhtune.scene.loader import load_scene  # noqa: E402
+from bvhtune.bvh.config import BuildConfig  # noqa: E402
 
 # DETAIL: the stand-ins' detail ("paper", or a number; default: each scene file's own)
 detail = os.environ.get("DETAIL") or None
@@ -48,13 +45,8 @@ names = [names[0], names[2], names[1], names[3]]   # a1, b1, a2, b2
 mods = {n: importlib.import_module(n) for n in names}
 clock = time.thread_time if threads == 1 else time.perf_counter
 print(f"threads {threads}, clock {clock.__name__}; load {os.getloadavg()}")
-for name in ("sponza", "gallery", "vokselia_spawn", "conference", "fireplace_room", "buddha",
-             "car", "cornell_box"):
-    scene = load_scene(f"scenes/{name}.yaml", detail=detail)
-    s = RenderSession(scene, 128, 128, max_bounces=3, seed=0, threads=threads)
-    bvh, _ = s.build(BuildConfig(**json.loads(os.environ["CFG"])) if "CFG" in os.environ
-                     else RECOMMENDED)
-    cam = s._camera(first_camera(scene))
+config = BuildConfig(**json.loads(os.environ["CFG"])) if "CFG" in os.environ else None
+for name, scene, s, bvh, cam in first_frames(threads, config, detail):
 
     def run(m):
         img, tc = np.zeros_like(s._image), np.zeros_like(s._tile_counters)

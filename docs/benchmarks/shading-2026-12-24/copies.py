@@ -4,7 +4,8 @@
 imports made absolute and numba's cache binding (``_kernel_cache``) left out, so that two
 versions of ``bvhtune.render.integrator`` can run side by side in one process.
 ``shade_only(source_text)`` turns a copy into one whose traversal calls read precomputed
-hits from the record array instead (frame_split.py).
+hits from the record array instead (frame_split.py).  ``first_frames()`` gives the frames
+these scripts time: every stand-in's first camera at 128 x 128, 1 spp, 3 bounces.
 """
 import re
 import sys
@@ -38,3 +39,24 @@ def make_copy(text: str, name: str, directory: str) -> None:
     Path(directory, f"{name}.py").write_text(absolute(text))
     if directory not in sys.path:
         sys.path.insert(0, directory)
+
+
+#: the stand-ins the frame benchmarks render, in their printed order
+STAND_INS = ("sponza", "gallery", "vokselia_spawn", "conference", "fireplace_room", "buddha",
+             "car", "cornell_box")
+
+
+def first_frames(threads=1, config=None, detail=None):
+    """Per stand-in: ``(name, scene, session, bvh, camera)`` of its first camera, 128 x 128,
+    1 spp, 3 bounces, the tree of ``config`` (default Table 1's recommended), at the scene
+    file's detail (or ``detail``); ``camera`` is the session's camera frame."""
+    from bvhtune.bvh.config import RECOMMENDED
+    from bvhtune.render.preview import first_camera
+    from bvhtune.render.session import RenderSession
+    from bvhtune.scene.loader import load_scene
+
+    for name in STAND_INS:
+        scene = load_scene(f"scenes/{name}.yaml", detail=detail)
+        session = RenderSession(scene, 128, 128, max_bounces=3, seed=0, threads=threads)
+        bvh, _ = session.build(RECOMMENDED if config is None else config)
+        yield name, scene, session, bvh, session._camera(first_camera(scene))

@@ -26,15 +26,11 @@ from numba import njit
 
 numba.set_num_threads(1)
 sys.path.insert(0, os.path.dirname(__file__))
-from copies import make_copy, shade_only  # noqa: E402
+from copies import first_frames, make_copy, shade_only  # noqa: E402
 
-from bvhtune.bvh.config import RECOMMENDED  # noqa: E402
 from bvhtune.bvh.traverse import (bvh_view, ray_any_hit_masked_view,  # noqa: E402
                                    ray_closest_hit_masked_view)
 from bvhtune.render.integrator import rays_per_path  # noqa: E402
-from bvhtune.render.preview import first_camera  # noqa: E402
-from bvhtune.render.session import RenderSession  # noqa: E402
-from bvhtune.scene.loader import load_scene  # noqa: E402
 
 here = tempfile.mkdtemp(prefix="frame_split_")
 text = open(sys.argv[1]).read()
@@ -60,12 +56,7 @@ def replay(bvh, rays, kind, answers, counters):
 
 
 print(f"load {os.getloadavg()}")
-for name in ("sponza", "gallery", "vokselia_spawn", "conference", "fireplace_room", "buddha",
-             "car", "cornell_box"):
-    scene = load_scene(f"scenes/{name}.yaml")
-    s = RenderSession(scene, 128, 128, max_bounces=3, seed=0, threads=1)
-    bvh, _ = s.build(RECOMMENDED)
-    cam = s._camera(first_camera(scene))
+for name, scene, s, bvh, cam in first_frames():
     n = 128 * 128 * rays_per_path(3)
     rays, kind = np.empty((n, 8)), np.empty(n, np.int8)
     answers, counters = np.zeros((n, 8)), np.zeros(2, np.int64)
