@@ -13,6 +13,9 @@ import os
 import threading
 import time
 
+import numpy as np
+import pytest
+
 from bvhtune.render._kernel_cache import compile_in_turns, turn_lock_prefix
 from bvhtune.render.integrator import _render_tiles
 
@@ -75,3 +78,57 @@ def test_the_render_kernel_has_its_locks_beside_numba_s_index():
     prefix = turn_lock_prefix(_render_tiles)
     assert prefix is not None and prefix.endswith(".nbi.compile-")
     assert os.path.isdir(os.path.dirname(prefix))
+
+
+def test_an_optional_held_specialisation_is_dropped_not_waited_for(tmp_path):
+    prefix = str(tmp_path / "index.compile-")
+    held = _hold(prefix + "w8-plain.lock")
+    ran, result = [], {}
+    worker = threading.Thread(target=lambda: result.update(put_off=compile_in_turns(
+        [(key, lambda key=key: ran.append(key)) for key in ("w2-plain", "w8-plain",
+                                                            "w4-plain")],
+        prefix, optional={"w8-plain", "w4-plain"})))
+    worker.start()
+    try:
+        worker.join(30)
+        assert not worker.is_alive(), "an optional task's lock was waited for"
+    finally:
+        os.close(held)
+        worker.join(30)
+    # the free optional task ran (a fresh install's compilation, shared), the held one not
+    assert ran == ["w2-plain", "w4-plain"] and result["put_off"] == ["w8-plain"]
+
+
+def test_a_session_needing_one_width_does_not_wait_for_the_others(tmp_path):
+    """A preview (widths=(2,)) while other processes compile BVH4 and BVH8: it warms up
+    without waiting for them, and a BVH8 frame rendered later is still timed without its
+    compilation (RenderSession.render repeats a frame that compiled)."""
+    import trimesh
+
+    from bvhtune.bvh.config import BuildConfig
+    from bvhtune.render.session import RenderSession
+    from bvhtune.scene.cameras import Camera
+    from bvhtune.scene.model import Environment, Material, Scene
+
+    box = trimesh.creation.box()
+    scene = Scene("box", box.vertices, box.faces, np.zeros(len(box.faces), int),
+                  np.zeros(len(box.faces), int), ["box"],
+                  [Material("box", "diffuse", albedo=0.5)], Environment(top=1.0, bottom=0.2),
+                  [Camera((0.0, 0.0, 3.0), (0.0, 0.0, 0.0), 45.0)])
+    prefix = turn_lock_prefix(_render_tiles)
+    held = [_hold(prefix + f"w{w}-plain.lock") for w in (4, 8)]
+    result = {}
+    try:
+        worker = threading.Thread(target=lambda: result.update(
+            session=RenderSession(scene, 8, 8, max_bounces=1, widths=(2,))))
+        worker.start()
+        worker.join(120)
+        assert not worker.is_alive(), "the warm-up waited for a width it does not need"
+    finally:
+        for fd in held:
+            os.close(fd)
+    session = result["session"]
+    m = session.measure(BuildConfig(branchingFactor=8), scene.camera_points[0])
+    assert m.rays >= 64 and m.render_s > 0
+    with pytest.raises(ValueError, match="widths"):
+        RenderSession(scene, 8, 8, widths=(3,))

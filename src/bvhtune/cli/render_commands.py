@@ -70,7 +70,8 @@ def render(args) -> int:
     scene, loader_warnings = _load(args)
     camera = _camera(scene, args)
     session = RenderSession(scene, args.width, args.height, max_bounces=args.max_bounces,
-                            seed=args.render_seed, threads=args.threads, mode=args.mode)
+                            seed=args.render_seed, threads=args.threads, mode=args.mode,
+                            widths=(config.branchingFactor,))
     result = session.render_progressive(config, camera, args.spp)
     png = save_png(Path(args.out), result.image, exposure=args.exposure)
     record = {

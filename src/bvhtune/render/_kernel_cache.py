@@ -13,7 +13,8 @@ remains (a warning says so).
 
 :func:`compile_in_turns` lets processes that warm up at the same moment (a fresh install:
 the workflow's first two jobs, the tests' two workers) split the compilation of the render
-kernel's specialisations between them instead of each compiling all of them.
+kernel's specialisations between them instead of each compiling all of them; a process
+that needs only some of them (a preview) leaves the others to whoever compiles them.
 """
 
 from __future__ import annotations
@@ -93,7 +94,7 @@ def turn_lock_prefix(dispatcher) -> str | None:
     return f"{index}.compile-" if isinstance(index, str) else None
 
 
-def compile_in_turns(tasks, lock_prefix: str | None) -> list:
+def compile_in_turns(tasks, lock_prefix: str | None, optional=frozenset()) -> list:
     """Run ``tasks``, ``(key, call)`` pairs, each holding the lock ``lock_prefix + key``.
 
     ``key`` names what ``call`` may compile (here one specialisation of the render kernel:
@@ -101,10 +102,13 @@ def compile_in_turns(tasks, lock_prefix: str | None) -> list:
     (it is compiling the same specialisation) is put off, and the next one taken; once all
     others have run, each put-off task waits for its lock and runs, and numba then loads
     the kernel the other process compiled and cached.  Two processes starting together so
-    compile each specialisation once between them.  Locks are ``flock`` locks, released
-    when ``call`` returns or raises, or when the process dies.  Without ``lock_prefix``,
-    or when a lock file cannot be opened, the tasks just run in order.  Returns the keys
-    of the tasks that were put off.
+    compile each specialisation once between them.  A put-off task whose key is in
+    ``optional`` is dropped instead of waited for: the caller does not need that kernel now,
+    and the process compiling it will have cached it for whoever does.  Locks are ``flock``
+    locks, released when ``call`` returns or raises, or when the process dies.  Without
+    ``lock_prefix``, or when a lock file cannot be opened, the tasks just run in order.
+    Returns the keys of the tasks that were put off, in order (those in ``optional`` did
+    not run).
     """
     put_off = []
     for key, call in tasks:
@@ -122,6 +126,8 @@ def compile_in_turns(tasks, lock_prefix: str | None) -> list:
         finally:
             os.close(fd)  # closing releases the lock
     for key, call in put_off:
+        if key in optional:
+            continue
         fd = _open_lock(lock_prefix, key)
         try:
             if fd is not None:

@@ -34,8 +34,10 @@ def render_preview(scene, out, *, camera=None, width: int = 256, height: int = 1
     image hash).
     """
     camera = camera if camera is not None else first_camera(scene)
+    # only the configuration's width is needed: a preview leaves the others' compilation to
+    # whichever process is at it (the first jobs of a fresh install)
     session = RenderSession(scene, width, height, max_bounces=max_bounces, seed=seed,
-                            threads=threads)
+                            threads=threads, widths=(config.branchingFactor,))
     result = session.render_progressive(config, camera, spp)
     png = save_png(Path(out), result.image, exposure=exposure)
     summary = {
@@ -74,8 +76,10 @@ def render_contact_sheet(scene, out, cameras, labels, *, width: int = 256, heigh
 
     if len(cameras) != len(labels) or not cameras:
         raise ValueError("a contact sheet needs at least one camera and one label per camera")
+    # only the configuration's width is needed: a preview leaves the others' compilation to
+    # whichever process is at it (the first jobs of a fresh install)
     session = RenderSession(scene, width, height, max_bounces=max_bounces, seed=seed,
-                            threads=threads)
+                            threads=threads, widths=(config.branchingFactor,))
     columns = max(1, min(columns, len(cameras)))
     rows = -(-len(cameras) // columns)
     gap, caption = 4, 14

@@ -34,7 +34,7 @@ from numba.core import event as numba_event
 
 from bvhtune.bvh.blas_threads import limit_blas_threads
 from bvhtune.bvh.build import build_bvh
-from bvhtune.bvh.config import RECOMMENDED, BuildConfig
+from bvhtune.bvh.config import PARAMETERS, RECOMMENDED, BuildConfig
 from bvhtune.scene.cameras import Camera
 
 from ._kernel_cache import compile_in_turns, turn_lock_prefix
@@ -169,10 +169,17 @@ class RenderSession:
         cores)
     mode : ``"mis"`` (§3.1), ``"light"`` (light sampling only) or ``"bsdf"`` (BSDF sampling
         only); the latter two exist for the tests
+    widths : the branching factors the session will render, or ``None`` (default): every
+        one, as a measuring session needs.  The warm-up has these ready before it returns;
+        the other widths' kernels it compiles only while no other process is compiling
+        them, and leaves them otherwise (a fresh install's first jobs, the previews, so
+        share the compilation instead of waiting for each other).  A width left out is
+        compiled or loaded at its first frame, whose timing is then taken again.
     """
 
     def __init__(self, scene, width: int = 128, height: int = 128, max_bounces: int = 3,
-                 seed: int = 0, threads: int | None = None, mode: str = "mis"):
+                 seed: int = 0, threads: int | None = None, mode: str = "mis",
+                 widths=None):
         self.scene = scene
         self.width = _positive_int("width", width)
         self.height = _positive_int("height", height)
@@ -188,6 +195,14 @@ class RenderSession:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
         self.mode = mode
         self._mode_code = MODES[mode]
+        if widths is not None:
+            widths = frozenset(widths)
+            choices = next(spec.choices for spec in PARAMETERS
+                           if spec.name == "branchingFactor")
+            if not widths or not widths <= set(choices):
+                raise ValueError(f"widths must be branching factors among {sorted(choices)}, "
+                                 f"got {sorted(widths)}")
+        self._widths = widths
         self.textures, colour_maps, cut_outs = pack_textures(scene.materials)
         self.materials = pack_materials(scene.materials, colour_maps)
         #: the traversal's cut-out masks, None when no triangle is cut out
@@ -246,9 +261,17 @@ class RenderSession:
                 scene_scale=self.scene_scale, image=image, tile_counters=counters, record=rec,
                 **self._texture_arguments())
         cut_outs = "plain" if self.alpha is None else "masked"
-        compile_in_turns([(f"w{bvh.width}-{cut_outs}", frame_task(bvh, rec))
-                          for bvh, rec in [(tree, None) for tree in trees] + [(trees[-1], record)]],
-                         turn_lock_prefix(_render_tiles))
+        tasks = [(bvh.width, f"w{bvh.width}-{cut_outs}", frame_task(bvh, rec))
+                 for bvh, rec in [(tree, None) for tree in trees] + [(trees[-1], record)]]
+        # the widths this session needs first, then the others, which another process may
+        # already be compiling (compile_in_turns drops those instead of waiting)
+        needed = [(key, task) for w, key, task in tasks if self._needs(w)]
+        optional = [(key, task) for w, key, task in tasks if not self._needs(w)]
+        compile_in_turns(needed + optional, turn_lock_prefix(_render_tiles),
+                         optional={key for key, _ in optional})
+
+    def _needs(self, width: int) -> bool:
+        return self._widths is None or width in self._widths
 
     def _texture_arguments(self) -> dict:
         return {"textures": self.textures, "uvs": self.uvs, "alpha": self.alpha}
