@@ -235,3 +235,61 @@ def test_no_kernel_is_compiled_inside_a_measurement_after_the_warm_up(scene):
                                                                           branchingFactor=8)):
         session.measure(config, scene.camera_points[0])
         assert len(_render_tiles.signatures) == compiled, config
+
+
+def test_the_garbage_collector_is_paused_inside_the_timed_build_and_frame(session, scene,
+                                                                         monkeypatch):
+    """A collection brought on by the harness's allocations is not timed as part of a build
+    or a frame (bvhtune.bvh.gc_pause): the collector is off inside both timed calls and on
+    again after them."""
+    import gc
+
+    import bvhtune.render.integrator as integrator
+    import bvhtune.render.session as session_module
+
+    seen = []
+    real_build, real_tiles = session_module.build_bvh, integrator._render_tiles
+
+    def build(*args, **kwargs):
+        seen.append(("build", gc.isenabled()))
+        return real_build(*args, **kwargs)
+
+    class Tiles:  # render_frame calls the module's kernel; the session counts its overloads
+        overloads = real_tiles.overloads
+
+        def __call__(self, *args):
+            seen.append(("frame", gc.isenabled()))
+            return real_tiles(*args)
+
+    monkeypatch.setattr(session_module, "build_bvh", build)
+    monkeypatch.setattr(integrator, "_render_tiles", Tiles())
+    assert gc.isenabled()
+    session.measure(RECOMMENDED, scene.camera_points[0], repeats=2)
+    assert seen == [("build", False)] * 2 + [("frame", False)] * 2
+    assert gc.isenabled()
+
+
+def test_gc_paused_restores_the_collector_as_it_found_it():
+    import gc
+    import time
+
+    from bvhtune.bvh.bench import timed
+    from bvhtune.bvh.gc_pause import gc_paused
+
+    assert gc.isenabled()
+    with pytest.raises(RuntimeError):
+        with gc_paused():
+            with gc_paused():
+                assert not gc.isenabled()
+            assert not gc.isenabled()  # the outer block still holds it off
+            raise RuntimeError("a failed measurement")
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        with gc_paused():
+            pass
+        assert not gc.isenabled()  # a caller's own choice is kept
+    finally:
+        gc.enable()
+    enabled, seconds = timed(gc.isenabled, (time.perf_counter,))
+    assert enabled is False and len(seconds) == 1 and gc.isenabled()

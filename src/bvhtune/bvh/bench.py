@@ -56,6 +56,7 @@ from .embree_api import (
     get_device,
 )
 from .flat import bvh_nbytes, bvh_stats
+from .gc_pause import gc_paused
 from .traverse import trace_closest
 
 __all__ = ["EMBREE_LIKE", "timed", "incoherent_rays", "embree_commit_seconds", "compare_hits",
@@ -153,10 +154,12 @@ def compare_hits(ours: dict, ref_prim, ref_t, scale: float = 0.0) -> dict:
 
 def timed(fn, clocks):
     """``(fn(), [seconds by each of clocks])``: one call, timed by several clocks at once
-    (here process CPU time and wall time)."""
-    starts = [clock() for clock in clocks]
-    out = fn()
-    return out, [clock() - s for clock, s in zip(clocks, starts)]
+    (here process CPU time and wall time), the garbage collector paused (``gc_pause``)."""
+    with gc_paused():
+        starts = [clock() for clock in clocks]
+        out = fn()
+        ends = [clock() for clock in clocks]
+    return out, [e - s for e, s in zip(ends, starts)]
 
 
 def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, threads=1, seed=0,

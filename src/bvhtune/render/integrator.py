@@ -61,6 +61,7 @@ from numba import njit, prange
 from bvhtune.bvh.traverse import (COUNTER_ALPHA_SKIPPED, COUNTER_ALPHA_TESTS, alpha_view,
                                    bvh_view, hit_vertices_view, ray_any_hit_masked_view,
                                    ray_closest_hit_slot_masked_view)
+from bvhtune.bvh.gc_pause import gc_paused
 
 from .camera import primary_ray
 from .lights import environment_radiance, sample_area_light
@@ -347,7 +348,8 @@ def render_frame(bvh, mats, lights, tri_material, cam, width, height, *, seed, f
     every ray cast (origin, direction, tmin, tmax; kind 0 closest, 1 shadow, -1 unused).
 
     Returns the wall time in seconds of the parallel kernel alone (checks, counter reset
-    and buffer set-up happen before the clock starts): the ``render_s`` of
+    and buffer set-up happen before the clock starts, the garbage collector is paused
+    while it runs): the ``render_s`` of
     :class:`~bvhtune.render.session.RenderSession`.
     """
     if image.shape != (height, width, 3) or image.dtype != np.float64:
@@ -375,11 +377,13 @@ def render_frame(bvh, mats, lights, tri_material, cam, width, height, *, seed, f
             raise ValueError(f"record arrays must hold {need} rays")
         rec_kind[:] = -1
         do_record = True
-    t0 = time.perf_counter()
-    _render_tiles(bvh, alpha, mats, textures, uvs, lights, tri_material, cam, width, height,
-                  TILE_SIZE, seed, frame, max_bounces, mode, scene_scale, image, tile_counters,
-                  do_record, rec_rays, rec_kind)
-    return time.perf_counter() - t0
+    with gc_paused():  # a garbage collection is not part of the frame (bvh.gc_pause)
+        t0 = time.perf_counter()
+        _render_tiles(bvh, alpha, mats, textures, uvs, lights, tri_material, cam, width,
+                      height, TILE_SIZE, seed, frame, max_bounces, mode, scene_scale, image,
+                      tile_counters, do_record, rec_rays, rec_kind)
+        seconds = time.perf_counter() - t0
+    return seconds
 
 
 from . import _kernel_cache  # noqa: E402

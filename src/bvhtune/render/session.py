@@ -14,6 +14,9 @@ Measurement hygiene:
   ``rtcBuildBVH`` with the numba callbacks plus the flattening), nothing else;
 * ``render_s`` is the wall time of the parallel tile kernel of one frame, nothing else
   (buffers are allocated and counters reset outside the timed region);
+* Python's garbage collector is paused inside both timed regions
+  (:mod:`bvhtune.bvh.gc_pause`): a collection the harness's allocations bring on runs after
+  them, untimed;
 * JIT compilation is kept out: the constructor builds the scene's BVH once and renders a
   tiny frame, which compiles (or loads from numba's cache) every kernel with the argument
   types the measurements will use.  Should a timed call compile anyway (a new argument
@@ -36,6 +39,7 @@ from bvhtune.bvh.blas_threads import limit_blas_threads
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import PARAMETERS, RECOMMENDED, BuildConfig
 from bvhtune.scene.cameras import Camera
+from bvhtune.bvh.gc_pause import gc_paused
 
 from ._kernel_cache import compile_in_turns, turn_lock_prefix
 from .camera import camera_frame
@@ -295,9 +299,12 @@ class RenderSession:
         if not isinstance(config, BuildConfig):
             raise ValueError(f"config must be a BuildConfig, got {type(config).__name__}")
         self._use_threads()
-        t0 = time.perf_counter()
-        bvh = build_bvh(self.scene.vertices, self.scene.triangles, config, threads=self.threads)
-        return bvh, time.perf_counter() - t0
+        with gc_paused():  # a garbage collection is not part of the build (bvh.gc_pause)
+            t0 = time.perf_counter()
+            bvh = build_bvh(self.scene.vertices, self.scene.triangles, config,
+                            threads=self.threads)
+            seconds = time.perf_counter() - t0
+        return bvh, seconds
 
     def render(self, bvh, camera, frame: int = 0, record=None):
         """Render frame ``frame`` from ``camera`` with a built BVH.
