@@ -46,8 +46,11 @@ def test_the_kernels_callers_are_not_fingerprinted():
 
 def test_fingerprinted_modules_import_only_fingerprinted_code():
     # the kernels' modules take code only from each other; _kernel_cache is imported for the
-    # binding itself, and bvh's cache_lock only serialises numba's cache writes
-    allowed = LISTED | {(RENDER / "_kernel_cache.py").resolve(), (BVH / "cache_lock.py").resolve()}
+    # binding itself, bvh's cache_lock only serialises numba's cache writes, and gc_pause
+    # (no numba code) only wraps render_frame's timed call in Python
+    allowed = LISTED | {(RENDER / "_kernel_cache.py").resolve(), (BVH / "cache_lock.py").resolve(),
+                        (BVH / "gc_pause.py").resolve()}
+    assert not _kernel_cache.defines_numba_code(BVH / "gc_pause.py")
     for path in LISTED:
         imported = _imported_modules(path)
         assert imported <= allowed, (path.name, sorted(p.name for p in imported - allowed))
