@@ -130,5 +130,6 @@ def test_a_session_needing_one_width_does_not_wait_for_the_others(tmp_path):
     session = result["session"]
     m = session.measure(BuildConfig(branchingFactor=8), scene.camera_points[0])
     assert m.rays >= 64 and m.render_s > 0
-    with pytest.raises(ValueError, match="widths"):
-        RenderSession(scene, 8, 8, widths=(3,))
+    for wrong in ((3,), (), 4):
+        with pytest.raises(ValueError, match="widths"):
+            RenderSession(scene, 8, 8, widths=wrong)

@@ -58,10 +58,10 @@ import time
 import numpy as np
 from numba import njit, prange
 
+from bvhtune.bvh.gc_pause import gc_paused
 from bvhtune.bvh.traverse import (COUNTER_ALPHA_SKIPPED, COUNTER_ALPHA_TESTS, alpha_view,
                                    bvh_view, hit_vertices_view, ray_any_hit_masked_view,
                                    ray_closest_hit_slot_masked_view)
-from bvhtune.bvh.gc_pause import gc_paused
 
 from .camera import primary_ray
 from .lights import environment_radiance, sample_area_light

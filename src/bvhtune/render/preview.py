@@ -76,8 +76,8 @@ def render_contact_sheet(scene, out, cameras, labels, *, width: int = 256, heigh
 
     if len(cameras) != len(labels) or not cameras:
         raise ValueError("a contact sheet needs at least one camera and one label per camera")
-    # only the configuration's width is needed: a preview leaves the others' compilation to
-    # whichever process is at it (the first jobs of a fresh install)
+    # only the configuration's width is needed: the others' compilation is left to whichever
+    # process is at it
     session = RenderSession(scene, width, height, max_bounces=max_bounces, seed=seed,
                             threads=threads, widths=(config.branchingFactor,))
     columns = max(1, min(columns, len(cameras)))

@@ -38,8 +38,8 @@ from numba.core import event as numba_event
 from bvhtune.bvh.blas_threads import limit_blas_threads
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import PARAMETERS, RECOMMENDED, BuildConfig
-from bvhtune.scene.cameras import Camera
 from bvhtune.bvh.gc_pause import gc_paused
+from bvhtune.scene.cameras import Camera
 
 from ._kernel_cache import compile_in_turns, turn_lock_prefix
 from .camera import camera_frame
@@ -200,7 +200,11 @@ class RenderSession:
         self.mode = mode
         self._mode_code = MODES[mode]
         if widths is not None:
-            widths = frozenset(widths)
+            try:
+                widths = frozenset(widths)
+            except TypeError:
+                raise ValueError(f"widths must be a collection of branching factors, got "
+                                 f"{widths!r}") from None
             choices = next(spec.choices for spec in PARAMETERS
                            if spec.name == "branchingFactor")
             if not widths or not widths <= set(choices):
