@@ -273,8 +273,7 @@ def test_gc_paused_restores_the_collector_as_it_found_it():
     import gc
     import time
 
-    from bvhtune.bvh.bench import timed
-    from bvhtune.bvh.gc_pause import gc_paused
+    from bvhtune.bvh.gc_pause import gc_paused, timed
 
     assert gc.isenabled()
     with pytest.raises(RuntimeError):

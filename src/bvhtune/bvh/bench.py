@@ -56,10 +56,10 @@ from .embree_api import (
     get_device,
 )
 from .flat import bvh_nbytes, bvh_stats
-from .gc_pause import gc_paused
+from .gc_pause import timed
 from .traverse import trace_closest
 
-__all__ = ["EMBREE_LIKE", "timed", "incoherent_rays", "embree_commit_seconds", "compare_hits",
+__all__ = ["EMBREE_LIKE", "incoherent_rays", "embree_commit_seconds", "compare_hits",
            "bench_trace"]
 
 #: the tree Embree's own scene builder makes (leaves of about four triangles), at any width
@@ -119,9 +119,7 @@ def _embree_commit(vertices, triangles, config: BuildConfig, threads, clocks) ->
     lib.rtcCommitGeometry(geom)
     lib.rtcAttachGeometry(scene, geom)
     lib.rtcReleaseGeometry(geom)
-    starts = [clock() for clock in clocks]
-    lib.rtcCommitScene(scene)
-    elapsed = [clock() - start for clock, start in zip(clocks, starts)]
+    _, elapsed = timed(lambda: lib.rtcCommitScene(scene), clocks)  # as ours: gc paused
     lib.rtcReleaseScene(scene)
     device.raise_if_error("rtcCommitScene")
     return elapsed
@@ -150,16 +148,6 @@ def compare_hits(ours: dict, ref_prim, ref_t, scale: float = 0.0) -> dict:
     return {"mismatch_fraction": float((~agree).sum() / n), "tie_fraction": float(tie.sum() / n),
             "disagree_fraction": float((~agree & ~tie).sum() / n),
             "hit_fraction": float((ref_prim >= 0).sum() / n)}
-
-
-def timed(fn, clocks):
-    """``(fn(), [seconds by each of clocks])``: one call, timed by several clocks at once
-    (here process CPU time and wall time), the garbage collector paused (``gc_pause``)."""
-    with gc_paused():
-        starts = [clock() for clock in clocks]
-        out = fn()
-        ends = [clock() for clock in clocks]
-    return out, [e - s for e, s in zip(ends, starts)]
 
 
 def bench_trace(vertices, triangles, config: BuildConfig, n_rays=100_000, threads=1, seed=0,

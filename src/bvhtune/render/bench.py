@@ -34,7 +34,7 @@ import time
 import numba
 import numpy as np
 
-from bvhtune.bvh.bench import timed
+from bvhtune.bvh.gc_pause import timed
 from bvhtune.bvh.config import RECOMMENDED, BuildConfig
 from bvhtune.bvh.traverse import trace_any, trace_closest
 

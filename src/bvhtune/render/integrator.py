@@ -53,12 +53,11 @@ its own triangle; ``tmin`` is 0.  Shadow rays stop ``2 x offset`` short of the l
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 from numba import njit, prange
 
-from bvhtune.bvh.gc_pause import gc_paused
+from bvhtune.bvh.gc_pause import timed
 from bvhtune.bvh.traverse import (COUNTER_ALPHA_SKIPPED, COUNTER_ALPHA_TESTS, alpha_view,
                                    bvh_view, hit_vertices_view, ray_any_hit_masked_view,
                                    ray_closest_hit_slot_masked_view)
@@ -377,12 +376,11 @@ def render_frame(bvh, mats, lights, tri_material, cam, width, height, *, seed, f
             raise ValueError(f"record arrays must hold {need} rays")
         rec_kind[:] = -1
         do_record = True
-    with gc_paused():  # a garbage collection is not part of the frame (bvh.gc_pause)
-        t0 = time.perf_counter()
-        _render_tiles(bvh, alpha, mats, textures, uvs, lights, tri_material, cam, width,
-                      height, TILE_SIZE, seed, frame, max_bounces, mode, scene_scale, image,
-                      tile_counters, do_record, rec_rays, rec_kind)
-        seconds = time.perf_counter() - t0
+    # wall time, the garbage collector paused (bvh.gc_pause)
+    _, (seconds,) = timed(lambda: _render_tiles(
+        bvh, alpha, mats, textures, uvs, lights, tri_material, cam, width, height, TILE_SIZE,
+        seed, frame, max_bounces, mode, scene_scale, image, tile_counters, do_record, rec_rays,
+        rec_kind))
     return seconds
 
 

@@ -28,7 +28,6 @@ Measurement hygiene:
 from __future__ import annotations
 
 import statistics
-import time
 from dataclasses import dataclass, field
 
 import numba
@@ -38,7 +37,7 @@ from numba.core import event as numba_event
 from bvhtune.bvh.blas_threads import limit_blas_threads
 from bvhtune.bvh.build import build_bvh
 from bvhtune.bvh.config import PARAMETERS, RECOMMENDED, BuildConfig
-from bvhtune.bvh.gc_pause import gc_paused
+from bvhtune.bvh.gc_pause import timed
 from bvhtune.scene.cameras import Camera
 
 from ._kernel_cache import compile_in_turns, turn_lock_prefix
@@ -303,11 +302,9 @@ class RenderSession:
         if not isinstance(config, BuildConfig):
             raise ValueError(f"config must be a BuildConfig, got {type(config).__name__}")
         self._use_threads()
-        with gc_paused():  # a garbage collection is not part of the build (bvh.gc_pause)
-            t0 = time.perf_counter()
-            bvh = build_bvh(self.scene.vertices, self.scene.triangles, config,
-                            threads=self.threads)
-            seconds = time.perf_counter() - t0
+        # wall time, the garbage collector paused (bvh.gc_pause)
+        bvh, (seconds,) = timed(lambda: build_bvh(self.scene.vertices, self.scene.triangles,
+                                                  config, threads=self.threads))
         return bvh, seconds
 
     def render(self, bvh, camera, frame: int = 0, record=None):
