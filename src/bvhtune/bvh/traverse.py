@@ -18,11 +18,15 @@ the paper's renderer (§3.1) traverses Embree's BVH4/BVH8 with it:
 * the bit mask is walked with count-trailing-zeros, in Embree's order: one child hit, descend
   without touching the stack; two, push the far one and descend into the near one; more,
   push them and sort only the new entries by distance, then continue with the nearest.  At
-  width 2 (Table 1's recommended BVH2) the same order is taken by selects instead of
-  branches: whether one child is hit or both is close to a coin toss, so that branch was
-  often mispredicted (without it frames run 1.17-1.34x faster, bench-trace's incoherent
-  rays 1.5-1.6x with the prefetch below; the same at width 4 and 8 measured slower,
-  docs/benchmarks/branchless-2026-12-24/);
+  width 2 (Table 1's recommended BVH2) whether one child is hit or both is decided without
+  a branch (the far child is written to the stack always, the stack pointer moves by 0 or
+  1): that branch was close to a coin toss and often mispredicted (without it frames run
+  1.17-1.34x faster, bench-trace's incoherent rays 1.5-1.6x with the prefetch below; the
+  same at width 4 and 8 measured slower, docs/benchmarks/branchless-2026-12-24/).  Which
+  child is the near one is written as a select too, but LLVM's x86 cmov converter turns it
+  into a branch, and that is faster (most likely: a predicted branch starts the next
+  node's loads before the distance compare is done).  With the converter off (a real
+  cmov) frames ran 0.78-0.97x as fast (docs/benchmarks/cmov-2026-12-25/);
 * node records are 64-byte aligned, bounds and child references together
   (:mod:`bvhtune.bvh.flat`); a leaf's reference in the record (row ``CODE_ROW``) holds its
   first block (or prim_ref entry) and its triangle count, so that entering a leaf reads no
@@ -751,9 +755,10 @@ def _closest_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
         if node >= 0:
             mask = _box_hits(nodes, node, rows, ray, near32, far32, dist_p)
             if _width(nodes) == 2 and mask != 0:
-                # BVH2 (Table 1's recommended width): the same order as below, chosen by
-                # selects instead of branches; whether one child is hit or both is a
-                # coin toss for the branch predictor (frames 1.17-1.34x faster, docs/bvh.md)
+                # BVH2 (Table 1's recommended width): the same order as below. One hit
+                # or both is decided without a branch, a coin toss for the predictor
+                # (frames 1.17-1.34x faster, docs/bvh.md); near or far is left to LLVM,
+                # which branches on it (faster than a cmov: module docstring)
                 child0 = _child(nodes, node, 0)
                 child1 = _child(nodes, node, 1)
                 d0 = dist[0]
@@ -910,8 +915,8 @@ def _any_hit(view, alpha, ox, oy, oz, dx, dy, dz, tmin, tmax, counters):
         if node >= 0:
             mask = _box_hits(nodes, node, rows, ray, near32, far32, dist_p)
             if _width(nodes) == 2 and mask != 0:
-                # BVH2: the order below (the lower hit lane first) by selects, as in
-                # _closest_hit
+                # BVH2: the order below (the lower hit lane first), one hit or both
+                # without a branch, as in _closest_hit (LLVM branches on which child)
                 child1 = _child(nodes, node, 1)
                 stack_ref[top] = child1
                 top += np.int64(mask == 3)
