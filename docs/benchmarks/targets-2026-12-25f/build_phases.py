@@ -1,5 +1,7 @@
-"""Phases of build_bvh (bunny x1) against rtcCommitScene: medians of 15 rounds, wall time."""
-import time, statistics as st, numpy as np, ctypes, sys, gc
+"""Usage: build_phases.py [THREADS]
+
+Phases of build_bvh (bunny x1) against rtcCommitScene: medians of 15 rounds, wall time."""
+import time, statistics as st, numpy as np, sys, gc
 import bvhtune.bvh.build as B
 from bvhtune.bvh.config import BuildConfig
 from bvhtune.bvh.bench import _embree_commit
@@ -8,9 +10,8 @@ v, f = _load_mesh("scenes/meshes/bunny.obj", 1)
 v = np.ascontiguousarray(v, np.float32); f = np.ascontiguousarray(f, np.int32)
 threads = int(sys.argv[1]) if len(sys.argv) > 1 else 1
 P = {}
-orig = {}
 def wrap(name):
-    fn = getattr(B, name); orig[name] = fn
+    fn = getattr(B, name)
     def w(*a, **k):
         t = time.perf_counter(); r = fn(*a, **k); P.setdefault(name, []).append(time.perf_counter() - t); return r
     setattr(B, name, w)
